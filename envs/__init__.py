@@ -1,0 +1,1 @@
+"""maglaunch environments: the physics core (``envs.physics``) and, on it, the tasks."""

@@ -1,0 +1,412 @@
+"""The right-hand side of the coupled cart-UAV model: a pure function of the state.
+
+``derivative(t, y, model, inputs, modes, out)`` writes ``dy/dt`` of the ``(26, N)`` state
+``y`` into ``out`` (layout in :mod:`envs.physics.state`). It is a pure function of its
+arguments: the integrator, the event handling and the ``solve_ivp`` reference all call it.
+
+Forces and moments (``../shared/spec/model.md`` section 3), each a function below:
+
+- gravity at each body's centre of mass;
+- the linear motor: thrust along ``x_m`` (clipped to the force limit) and a vertical
+  spring about the forcer gap ``h0``, at the cart origin. The forcer gap is the mean of
+  the four box gaps (the gap under the cart origin for the symmetric box layout);
+- levitation per box: Meissner law ``F0/4 exp(-h/lambda)``, flux trapping (lateral and
+  optional vertical springs toward the cooling position, roll and pitch restoring moments
+  toward the cooling attitude), damping of the box point's normal velocity, and a stiff
+  one-sided contact at ``h <= 0``;
+- the cart's own drag ``C_D A``;
+- UAV aerodynamics in wind axes with the density law, wind as an input, fading smoothly
+  to zero below ``min_airspeed_mps``; UAV thrust ``N_b0 + dN_b/dt t`` along ``x_b``;
+- the capture spring-damper between the UAV's contact point P and its anchor A on the
+  cart, with the relative-rotation damper.
+
+Newton-Euler is written for each body in its own frame, so the mass matrix is block
+diagonal and constant. In the attached phase the two bodies form one rigid body: the
+combined centre of mass G obeys ``M a_G = F``, the rotation ``I_G dw/dt + w x I_G w =
+M_G``, and each body's acceleration follows from rigid-body kinematics. The platform force
+that keeps the UAV attached is reported in ``aux`` as its normal ("push") component, the
+separation event function.
+
+Restoring moments of the flux trapping are written as gradients of ``k/2 (X - X_c)^2`` with
+``X = z_m . x_s`` (pitch) and ``Y = z_m . y_s`` (roll), which equal ``-sin(theta)`` and
+``sin(phi)`` for a pure pitch or roll: conservative, linear for small angles, no trig.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .frames import cross, matmul_t, quat_rate, quat_to_matrix, rotate, rotate_t
+from .model import PhysicsModel, sym_apply
+from .state import Phase
+
+
+@dataclass
+class Inputs:
+    """Inputs held constant over a physics step (all shaped per copy).
+
+    ``motor_force_N`` is the commanded thrust (clipped to the motor limit inside the
+    model); ``wind_f`` the wind velocity ``(3, N)`` in ``f`` (steady plus gusts), or
+    ``None`` for calm air; ``uav_force_f`` an extra external force on the UAV's centre of
+    mass ``(3, N)`` (used by the vibration case to take the UAV's weight off), or ``None``.
+    """
+
+    motor_force_N: np.ndarray
+    wind_f: np.ndarray | None = None
+    uav_force_f: np.ndarray | None = None
+
+    def take(self, idx: np.ndarray) -> Inputs:
+        """The inputs of the copies ``idx``."""
+        return Inputs(
+            self.motor_force_N[idx],
+            None if self.wind_f is None else self.wind_f[:, idx],
+            None if self.uav_force_f is None else self.uav_force_f[:, idx],
+        )
+
+
+@dataclass
+class Modes:
+    """Per-copy discrete state: phase, capture anchor and the suspension's cooling state.
+
+    ``anchor_s`` is the anchor A in the cart frame (set at first contact);
+    ``cool_y_m``/``cool_h_m`` are the boxes' lateral positions and gaps at cooling, shape
+    ``(4, N)``; ``cool_pitch``/``cool_roll`` the values of ``X = z_m . x_s`` and
+    ``Y = z_m . y_s`` at cooling.
+    """
+
+    phase: np.ndarray
+    anchor_s: np.ndarray
+    cool_y_m: np.ndarray
+    cool_h_m: np.ndarray
+    cool_pitch: np.ndarray
+    cool_roll: np.ndarray
+    attached: np.ndarray = field(init=False)
+    captured: np.ndarray = field(init=False)
+    any_attached: bool = field(init=False)
+    any_captured: bool = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Recompute the masks after ``phase`` changed."""
+        self.attached = self.phase == Phase.ATTACHED
+        self.captured = self.phase == Phase.CAPTURED
+        self.any_attached = bool(self.attached.any())
+        self.any_captured = bool(self.captured.any())
+
+    @classmethod
+    def empty(cls, n: int) -> Modes:
+        """All copies free, no anchor, cooled level at the origin."""
+        return cls(
+            phase=np.full(n, Phase.FREE, dtype=np.int8),
+            anchor_s=np.zeros((3, n)),
+            cool_y_m=np.zeros((4, n)),
+            cool_h_m=np.zeros((4, n)),
+            cool_pitch=np.zeros(n),
+            cool_roll=np.zeros(n),
+        )
+
+    def take(self, idx: np.ndarray) -> Modes:
+        """The modes of the copies ``idx`` (copies of the arrays)."""
+        return Modes(
+            self.phase[idx].copy(), self.anchor_s[:, idx].copy(), self.cool_y_m[:, idx].copy(),
+            self.cool_h_m[:, idx].copy(), self.cool_pitch[idx].copy(), self.cool_roll[idx].copy(),
+        )  # fmt: skip
+
+    def put(self, idx: np.ndarray, other: Modes) -> None:
+        """Write ``other`` (modes of ``len(idx)`` copies) into the copies ``idx``."""
+        self.phase[idx] = other.phase
+        self.anchor_s[:, idx] = other.anchor_s
+        self.cool_y_m[:, idx] = other.cool_y_m
+        self.cool_h_m[:, idx] = other.cool_h_m
+        self.cool_pitch[idx] = other.cool_pitch
+        self.cool_roll[idx] = other.cool_roll
+        self.refresh()
+
+
+@dataclass
+class Aux:
+    """By-products of one evaluation, written when requested (all per copy)."""
+
+    push_N: np.ndarray | None = None  #: platform force normal to the platform (attached)
+    gaps_m: np.ndarray | None = None  #: (4, N) support gaps
+    reaction_f: tuple[Any, Any, Any] | None = None  #: capture force on the UAV, f frame
+    motor_thrust_N: Any = None  #: thrust after clipping
+
+
+def motor_thrust(model: PhysicsModel, command_N: np.ndarray, v_track: Any) -> Any:
+    """Thrust along ``x_m``: the command clipped to the force limit (and speed limit)."""
+    thrust = np.clip(command_N, -model.motor_limit, model.motor_limit)
+    if model.has_speed_limit:
+        over = (np.abs(v_track) >= model.v_max) & (thrust * v_track > 0)
+        thrust = np.where(over, 0.0, thrust)
+    return thrust
+
+
+def suspension(model: PhysicsModel, x_s: Any, v_s: Any, r_s: Any, w_f: Any, modes: Modes,
+               command_N: np.ndarray, aux: Aux | None) -> tuple[Any, Any]:
+    """Levitation, flux trapping, box contact and linear motor: force and moment on the cart.
+
+    Works in the track frame ``m`` (identical to ``f`` on a level track). Every per-box
+    quantity is affine in the box coordinates ``b_i`` (s frame, from the centre of mass),
+    so a box's gap, lateral position and normal velocity cost one broadcast each, and the
+    force sums and the moments ``sum r_i x F_i = R sum b_i F_i`` come from one small matrix
+    product per force component. Returns the force and the moment about the cart's centre
+    of mass, both in ``f``.
+    """
+    if model.level_track:
+        r, x, v, w = r_s, x_s, v_s, w_f
+    else:
+        r = matmul_t(model.R_fm, r_s)
+        x, v, w = rotate_t(model.R_fm, x_s), rotate_t(model.R_fm, v_s), rotate_t(model.R_fm, w_f)
+    bx, by = model.box_rel
+    # gaps h_i = -(z + R2 . b_i); lateral positions y + R1 . b_i; normal velocities
+    # v_z + (w x r_i)_z = v_z + (w_x R1 - w_y R0) . b_i
+    gap = (-(x[2] + r[8] * model.box_z_rel) - r[6] * bx) - r[7] * by
+    lat = ((x[1] + r[5] * model.box_z_rel) + r[3] * bx) + r[4] * by
+    c0 = w[0] * r[3] - w[1] * r[0]
+    c1 = w[0] * r[4] - w[1] * r[1]
+    c2 = w[0] * r[5] - w[1] * r[2]
+    vz = ((v[2] + c2 * model.box_z_rel) + c0 * bx) + c1 * by
+    # normal force along +z_m (down): Meissner, damping, one-sided contact, vertical trap
+    fz = np.exp(gap * -model.inv_lambda)
+    fz *= -model.F0_box
+    fz -= model.c_box * vz
+    if gap.min() <= 0.0:
+        fz -= model.k_contact * np.maximum(-gap, 0.0)
+    if model.has_k_z:
+        fz -= model.k_z * (modes.cool_h_m - gap)
+    fy = -model.k_y * (lat - modes.cool_y_m)
+    if aux is not None:
+        aux.gaps_m = gap
+    sz = model.box_sums @ fz  # (sum F, sum b_x F, sum b_y F, sum b_z F)
+    sy = model.box_sums @ fy
+    # moment about the centre of mass: sum r_i x (0, fy_i, fz_i) with r_i = R b_i
+    pz_x = r[0] * sz[1] + r[1] * sz[2] + r[2] * sz[3]
+    pz_y = r[3] * sz[1] + r[4] * sz[2] + r[5] * sz[3]
+    py_x = r[0] * sy[1] + r[1] * sy[2] + r[2] * sy[3]
+    py_z = r[6] * sy[1] + r[7] * sy[2] + r[8] * sy[3]
+
+    # linear motor at the cart origin: thrust along x_m, vertical spring about h0
+    thrust = motor_thrust(model, command_N, v[0])
+    if aux is not None:
+        aux.motor_thrust_N = thrust
+    h_forcer = (-(x[2] + r[8] * model.box_mean[2]) - r[6] * model.box_mean[0]) - r[7] * \
+        model.box_mean[1]
+    spring = model.k_Ns * (h_forcer - model.h0)  # along +z_m
+    force = (thrust, sy[0], sz[0] + spring)
+    # flux-trapping roll and pitch restoring moments about x_m and y_m (gradients of
+    # k/2 (X - X_c)^2 with X = z_m . x_s = R20 and Y = z_m . y_s = R21)
+    kp = -model.k_pitch * (r[6] - modes.cool_pitch)
+    kr = -model.k_roll * (r[7] - modes.cool_roll)
+    moment = (
+        (pz_y - py_z) + (kp * r[3] + kr * r[4]),
+        -pz_x - (kp * r[0] + kr * r[1]),
+        py_x,
+    )
+    if model.cart_offset:
+        arm = rotate(r, tuple(-c for c in model.r_gs))  # cart origin from the CoM
+        f_mot = (thrust, 0.0, spring)
+        moment = tuple(a + b for a, b in zip(moment, cross(arm, f_mot), strict=True))
+    if not model.level_track:
+        force, moment = rotate(model.R_fm, force), rotate(model.R_fm, moment)
+    return force, moment
+
+
+def air_density(model: PhysicsModel, height_m: Any) -> Any:
+    """Density law of P1: ``rho0 (1 - H / 44300)^4.256``, ``H`` above sea level."""
+    return model.rho0 * np.power(1.0 - (model.altitude0 + height_m) / model.rho_scale,
+                                 model.rho_exp)
+
+
+def aerodynamics(model: PhysicsModel, v_air_b: tuple[Any, Any, Any], w_b: tuple[Any, Any, Any],
+                 rho: Any) -> tuple[Any, Any]:
+    """UAV aerodynamic force and moment in body axes, about the ``b`` origin.
+
+    Lift and drag act in wind axes (lift normal to the airflow in the body x-z plane, drag
+    against it, side force along the wind y axis). The coefficients use the flow angles
+    ``alpha = asin(w / V_xz)`` and ``beta = asin(v / V)`` held at ``+-stall_alpha_rad``;
+    below ``min_airspeed_mps`` everything fades to zero with a smoothstep in ``V``.
+    """
+    u, v, w = v_air_b
+    uw2 = u * u + w * w
+    v2 = uw2 + v * v
+    speed = np.sqrt(v2)
+    v_xz = np.sqrt(uw2)
+    speed_safe = np.maximum(speed, model.v_min)
+    vxz_safe = np.maximum(v_xz, 1e-9)
+    inv_v = 1.0 / speed_safe
+    inv_vxz = 1.0 / vxz_safe
+    lim = model.sin_stall
+    alpha = np.arcsin(np.clip(w * inv_vxz, -lim, lim))
+    beta = np.arcsin(np.clip(v * inv_v, -lim, lim))
+    s = np.minimum(speed * model.inv_v_min, 1.0)
+    qbar = (0.5 * rho) * v2 * (s * s * (3.0 - 2.0 * s))  # dynamic pressure, faded
+    qs = qbar * model.S
+    cl = model.CL0 + model.CLa * alpha
+    cd = model.CD0 + model.k_ind * cl * cl if model.has_induced else model.CD0
+    cy = model.CYb * beta
+    half_inv_v = 0.5 * inv_v
+    p, q, r = w_b
+    cm = model.Cm0 + model.Cma * alpha + model.Cmq * (q * model.chord) * half_inv_v
+    c_roll = model.Clb * beta + model.Clp * (p * model.span) * half_inv_v
+    c_yaw = model.Cnb * beta + model.Cnr * (r * model.span) * half_inv_v
+    # unit vectors: drag -v/V; lift (w, 0, -u)/V_xz; side (-u v, V_xz^2, -w v)/(V_xz V)
+    lift = qs * cl * inv_vxz
+    drag = qs * cd * inv_v
+    side = qs * cy * inv_v
+    side_xz = side * inv_vxz * v
+    force = (
+        lift * w - drag * u - side_xz * u,
+        side * v_xz - drag * v,
+        -(lift * u) - drag * w - side_xz * w,
+    )
+    moment = (qs * model.span * c_roll, qs * model.chord * cm, qs * model.span * c_yaw)
+    return force, moment
+
+
+def capture(model: PhysicsModel, x_s: Any, v_s: Any, r_s: Any, w_s_f: Any, x_b: Any, v_b: Any,
+            r_b: Any, w_b_f: Any, anchor_s: np.ndarray) -> tuple[Any, Any, Any, Any]:
+    """Capture spring-damper between the contact point P (UAV) and the anchor A (cart).
+
+    Returns the force on the UAV (``f``), the moment on the UAV about its centre of mass
+    (``f``), the arm of A from the cart's centre of mass (``f``) and the rotational-damper
+    moment on the UAV (``f``). The cart receives the opposite force at A and the opposite
+    damper moment.
+    """
+    a_rel = (anchor_s[0] - model.r_gs[0], anchor_s[1] - model.r_gs[1],
+             anchor_s[2] - model.r_gs[2])
+    arm_a = rotate(r_s, a_rel)
+    arm_p = rotate(r_b, model.contact_rel)
+    v_a = cross(w_s_f, arm_a)
+    v_p = cross(w_b_f, arm_p)
+    d = tuple(x_b[i] + arm_p[i] - x_s[i] - arm_a[i] for i in range(3))
+    dv = tuple(v_b[i] + v_p[i] - v_s[i] - v_a[i] for i in range(3))
+    dv_s = rotate_t(r_s, dv)
+    damp = rotate(r_s, (-model.c_t * dv_s[0], -model.c_t * dv_s[1], -model.c_n * dv_s[2]))
+    force = tuple(-model.k_r * d[i] + damp[i] for i in range(3))
+    rot = tuple(-model.c_rk * (w_b_f[i] - w_s_f[i]) for i in range(3))
+    return force, cross(arm_p, force), arm_a, rot
+
+
+def derivative(t: Any, y: np.ndarray, model: PhysicsModel, inputs: Inputs, modes: Modes,
+               out: np.ndarray, aux: Aux | None = None) -> np.ndarray:
+    """Write ``dy/dt`` of the ``(26, N)`` state ``y`` at times ``t`` (``(N,)`` or float)."""
+    # ---- cart kinematics ----------------------------------------------------------------
+    x_s = (y[0], y[1], y[2])
+    q_s = (y[3], y[4], y[5], y[6])
+    v_s = (y[7], y[8], y[9])
+    w_s = (y[10], y[11], y[12])
+    r_s = quat_to_matrix(q_s)
+    w_s_f = rotate(r_s, w_s)
+
+    # ---- UAV kinematics -----------------------------------------------------------------
+    x_b = (y[13], y[14], y[15])
+    q_b = (y[16], y[17], y[18], y[19])
+    v_b = (y[20], y[21], y[22])
+    w_b = (y[23], y[24], y[25])
+    r_b = quat_to_matrix(q_b)
+
+    # ---- cart forces ----------------------------------------------------------------------
+    f_s, m_s = suspension(model, x_s, v_s, r_s, w_s_f, modes, inputs.motor_force_N, aux)
+    wind = inputs.wind_f
+    va_s = v_s if wind is None else (v_s[0] - wind[0], v_s[1] - wind[1], v_s[2] - wind[2])
+    drag_s = -model.cart_drag * np.sqrt(va_s[0] ** 2 + va_s[1] ** 2 + va_s[2] ** 2)
+    f_s = (f_s[0] + drag_s * va_s[0], f_s[1] + drag_s * va_s[1],
+           f_s[2] + drag_s * va_s[2] + model.m_s * model.g)
+
+    # ---- UAV forces (body axes for aero and thrust) -----------------------------------------
+    if model.uav_offset:
+        arm_ref = rotate(r_b, tuple(-c for c in model.r_gb))  # b origin from CoM, f
+        v_ref = tuple(a + b for a, b in zip(v_b, cross(rotate(r_b, w_b), arm_ref), strict=True))
+        height = -(x_b[2] + arm_ref[2])
+    else:
+        v_ref, height = v_b, -x_b[2]
+    v_air = v_ref if wind is None else (v_ref[0] - wind[0], v_ref[1] - wind[1], v_ref[2] - wind[2])
+    f_aero, m_b = aerodynamics(model, rotate_t(r_b, v_air), w_b, air_density(model, height))
+    if model.has_thrust:
+        thrust = model.thrust0 + model.thrust_rate * t if model.has_thrust_rate else model.thrust0
+        f_aero = (f_aero[0] + thrust, f_aero[1], f_aero[2])
+    if model.uav_offset:
+        m_b = tuple(a + b for a, b in zip(
+            m_b, cross(tuple(-c for c in model.r_gb), f_aero), strict=True))
+    fb = rotate(r_b, f_aero)
+    f_b = (fb[0], fb[1], fb[2] + model.m_b * model.g)
+    if inputs.uav_force_f is not None:
+        e = inputs.uav_force_f
+        f_b = (f_b[0] + e[0], f_b[1] + e[1], f_b[2] + e[2])
+
+    # ---- capture spring-damper ------------------------------------------------------------
+    if modes.any_captured:
+        w_b_f = rotate(r_b, w_b)
+        f_r, m_r, arm_a, rot = capture(model, x_s, v_s, r_s, w_s_f, x_b, v_b, r_b, w_b_f,
+                                       modes.anchor_s)
+        cap = modes.captured
+        f_r = tuple(np.where(cap, c, 0.0) for c in f_r)
+        m_r = tuple(np.where(cap, c, 0.0) for c in m_r)
+        rot = tuple(np.where(cap, c, 0.0) for c in rot)
+        m_cart = cross(arm_a, f_r)
+        f_b = (f_b[0] + f_r[0], f_b[1] + f_r[1], f_b[2] + f_r[2])
+        f_s = (f_s[0] - f_r[0], f_s[1] - f_r[1], f_s[2] - f_r[2])
+        m_s = (m_s[0] - m_cart[0] - rot[0], m_s[1] - m_cart[1] - rot[1],
+               m_s[2] - m_cart[2] - rot[2])
+        m_b = tuple(a + b for a, b in zip(m_b, rotate_t(r_b, (m_r[0] + rot[0], m_r[1] + rot[1],
+                                                              m_r[2] + rot[2])), strict=True))
+        if aux is not None:
+            aux.reaction_f = f_r
+    elif aux is not None:
+        aux.reaction_f = None
+
+    # ---- Newton-Euler, free bodies -----------------------------------------------------------
+    inv_ms, inv_mb = model.inv_m_s, model.inv_m_b
+    a_s = (f_s[0] * inv_ms, f_s[1] * inv_ms, f_s[2] * inv_ms)
+    a_b = (f_b[0] * inv_mb, f_b[1] * inv_mb, f_b[2] * inv_mb)
+    m_s_body = rotate_t(r_s, m_s)
+    gyro_s = cross(w_s, sym_apply(model.I_s, w_s))
+    dw_s = sym_apply(model.Iinv_s, tuple(m_s_body[i] - gyro_s[i] for i in range(3)))
+    gyro_b = cross(w_b, sym_apply(model.I_b, w_b))
+    dw_b = sym_apply(model.Iinv_b, tuple(m_b[i] - gyro_b[i] for i in range(3)))
+
+    # ---- attached phase: one rigid body about the combined centre of mass -------------------
+    if modes.any_attached:
+        att = modes.attached
+        f_tot = (f_s[0] + f_b[0], f_s[1] + f_b[1], f_s[2] + f_b[2])
+        a_g = (f_tot[0] * model.inv_M, f_tot[1] * model.inv_M, f_tot[2] * model.inv_M)
+        sep = (x_s[0] - x_b[0], x_s[1] - x_b[1], x_s[2] - x_b[2])
+        r_sg = (model.frac_b * sep[0], model.frac_b * sep[1], model.frac_b * sep[2])
+        r_bg = (-model.frac_s * sep[0], -model.frac_s * sep[1], -model.frac_s * sep[2])
+        m_b_f = rotate(r_b, m_b)
+        c_s, c_b = cross(r_sg, f_s), cross(r_bg, f_b)
+        m_g = rotate_t(r_s, tuple(m_s[i] + m_b_f[i] + c_s[i] + c_b[i] for i in range(3)))
+        gyro_g = cross(w_s, sym_apply(model.I_G, w_s))
+        dw_g = sym_apply(model.Iinv_G, tuple(m_g[i] - gyro_g[i] for i in range(3)))
+        alpha_f = rotate(r_s, dw_g)
+        cen_s = cross(w_s_f, cross(w_s_f, r_sg))
+        cen_b = cross(w_s_f, cross(w_s_f, r_bg))
+        tan_s, tan_b = cross(alpha_f, r_sg), cross(alpha_f, r_bg)
+        a_s_att = tuple(a_g[i] + tan_s[i] + cen_s[i] for i in range(3))
+        a_b_att = tuple(a_g[i] + tan_b[i] + cen_b[i] for i in range(3))
+        c, s = model.mount_cos, model.mount_sin
+        dw_b_att = (c * dw_g[0] - s * dw_g[2], dw_g[1], s * dw_g[0] + c * dw_g[2])
+        if aux is not None:
+            # platform force on the UAV, and its component along the platform normal -z_s
+            plat = tuple(model.m_b * a_b_att[i] - f_b[i] for i in range(3))
+            aux.push_N = -(plat[0] * r_s[2] + plat[1] * r_s[5] + plat[2] * r_s[8])
+        a_s = tuple(np.where(att, a_s_att[i], a_s[i]) for i in range(3))
+        a_b = tuple(np.where(att, a_b_att[i], a_b[i]) for i in range(3))
+        dw_s = tuple(np.where(att, dw_g[i], dw_s[i]) for i in range(3))
+        dw_b = tuple(np.where(att, dw_b_att[i], dw_b[i]) for i in range(3))
+    elif aux is not None:
+        aux.push_N = None
+
+    # ---- assemble --------------------------------------------------------------------------
+    dq_s = quat_rate(q_s, w_s)
+    dq_b = quat_rate(q_b, w_b)
+    rows = (*v_s, *dq_s, *a_s, *dw_s, *v_b, *dq_b, *a_b, *dw_b)
+    for i, r in enumerate(rows):
+        out[i] = r
+    return out

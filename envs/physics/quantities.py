@@ -1,0 +1,146 @@
+"""Named physical quantities of a batched state: what tasks, metrics and plots read.
+
+Every function takes the ``(26, N)`` state ``y`` (or a ``(26,)`` single state) and the
+:class:`~envs.physics.model.PhysicsModel`, and returns per-copy arrays. Reward and metric
+code asks for ``airspeed_mps(y, model)``; it never slices the state itself.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .frames import cross, euler_from_matrix, matmul_t, quat_to_matrix, rotate, rotate_t
+from .model import PhysicsModel
+
+Vec = tuple[Any, Any, Any]
+
+
+def _rows(y: np.ndarray, sl: slice) -> tuple[Any, ...]:
+    return tuple(y[i] for i in range(sl.start, sl.stop))
+
+
+def cart_matrix(y: np.ndarray) -> tuple[Any, ...]:
+    """Rotation matrix ``s`` to ``f`` of the cart."""
+    return quat_to_matrix(_rows(y, slice(3, 7)))
+
+
+def uav_matrix(y: np.ndarray) -> tuple[Any, ...]:
+    """Rotation matrix ``b`` to ``f`` of the UAV."""
+    return quat_to_matrix(_rows(y, slice(16, 20)))
+
+
+def cart_origin_f(y: np.ndarray, model: PhysicsModel, r_s: Any = None) -> Vec:
+    """Position of the cart origin ``O_s`` (geometric centre) in ``f``."""
+    x = _rows(y, slice(0, 3))
+    if not model.cart_offset:
+        return x
+    r_s = cart_matrix(y) if r_s is None else r_s
+    off = rotate(r_s, model.r_gs)
+    return (x[0] - off[0], x[1] - off[1], x[2] - off[2])
+
+
+def uav_reference_f(y: np.ndarray, model: PhysicsModel, r_b: Any = None) -> Vec:
+    """Position of the UAV's reference point (``b`` origin, 25 % MAC) in ``f``."""
+    x = _rows(y, slice(13, 16))
+    if not model.uav_offset:
+        return x
+    r_b = uav_matrix(y) if r_b is None else r_b
+    off = rotate(r_b, model.r_gb)
+    return (x[0] - off[0], x[1] - off[1], x[2] - off[2])
+
+
+def box_points_m(y: np.ndarray, model: PhysicsModel) -> Vec:
+    """Bottom-face centres of the four boxes in the track frame ``m``, each ``(4, N)``."""
+    r_s = cart_matrix(y)
+    x = _rows(y, slice(0, 3))
+    bx, by = model.box_rel
+    bz = model.box_z_rel
+    pos = tuple(x[i] + r_s[3 * i] * bx + r_s[3 * i + 1] * by + r_s[3 * i + 2] * bz
+                for i in range(3))
+    return pos if model.level_track else rotate_t(model.R_fm, pos)
+
+
+def support_gaps_m(y: np.ndarray, model: PhysicsModel) -> np.ndarray:
+    """Gaps ``h`` of the four support boxes above the rail surface, shape ``(4, N)``."""
+    return -np.asarray(box_points_m(y, model)[2])
+
+
+def cart_attitude_in_track(y: np.ndarray, model: PhysicsModel) -> tuple[Any, ...]:
+    """Rotation matrix ``s`` to ``m``: the cart's attitude relative to the track."""
+    r_s = cart_matrix(y)
+    return r_s if model.level_track else matmul_t(model.R_fm, r_s)
+
+
+def contact_point_s(y: np.ndarray, model: PhysicsModel) -> Vec:
+    """The UAV's contact point P in the cart frame, relative to the cart origin."""
+    r_s, r_b = cart_matrix(y), uav_matrix(y)
+    o = cart_origin_f(y, model, r_s)
+    arm = rotate(r_b, model.contact_rel)
+    p = (y[13] + arm[0] - o[0], y[14] + arm[1] - o[1], y[15] + arm[2] - o[2])
+    return rotate_t(r_s, p)
+
+
+def platform_clearance_m(y: np.ndarray, model: PhysicsModel) -> Any:
+    """Height of P above the platform plane (positive above): the touchdown event function."""
+    return model.platform_z - contact_point_s(y, model)[2]
+
+
+def contact_velocity_s(y: np.ndarray, model: PhysicsModel) -> Vec:
+    """Velocity of P relative to the cart point it coincides with, in the cart frame."""
+    r_s, r_b = cart_matrix(y), uav_matrix(y)
+    arm_p = rotate(r_b, model.contact_rel)
+    p_f = (y[13] + arm_p[0], y[14] + arm_p[1], y[15] + arm_p[2])
+    arm_a = (p_f[0] - y[0], p_f[1] - y[1], p_f[2] - y[2])  # from the cart's CoM
+    w_s_f = rotate(r_s, _rows(y, slice(10, 13)))
+    w_b_f = rotate(r_b, _rows(y, slice(23, 26)))
+    v_p = cross(w_b_f, arm_p)
+    v_a = cross(w_s_f, arm_a)
+    dv = tuple(y[20 + i] + v_p[i] - y[7 + i] - v_a[i] for i in range(3))
+    return rotate_t(r_s, dv)
+
+
+def uav_air_velocity_b(y: np.ndarray, model: PhysicsModel, wind_f: Any = None) -> Vec:
+    """Air-relative velocity of the UAV's reference point in body axes."""
+    r_b = uav_matrix(y)
+    v = _rows(y, slice(20, 23))
+    if model.uav_offset:
+        arm = rotate(r_b, tuple(-c for c in model.r_gb))
+        v = tuple(a + b for a, b in zip(v, cross(rotate(r_b, _rows(y, slice(23, 26))), arm),
+                                        strict=True))
+    if wind_f is not None:
+        v = (v[0] - wind_f[0], v[1] - wind_f[1], v[2] - wind_f[2])
+    return rotate_t(r_b, v)
+
+
+def airspeed_mps(y: np.ndarray, model: PhysicsModel, wind_f: Any = None) -> Any:
+    """UAV airspeed."""
+    u, v, w = uav_air_velocity_b(y, model, wind_f)
+    return np.sqrt(u * u + v * v + w * w)
+
+
+def angle_of_attack_rad(y: np.ndarray, model: PhysicsModel, wind_f: Any = None) -> Any:
+    """True angle of attack ``atan2(w, u)`` of the UAV (not clipped)."""
+    u, _, w = uav_air_velocity_b(y, model, wind_f)
+    return np.arctan2(w, u)
+
+
+def uav_euler_rad(y: np.ndarray) -> Vec:
+    """UAV Euler angles ``(phi, theta, psi)`` (derived output)."""
+    return euler_from_matrix(uav_matrix(y))
+
+
+def cart_euler_rad(y: np.ndarray) -> Vec:
+    """Cart Euler angles ``(phi, theta, psi)`` (derived output)."""
+    return euler_from_matrix(cart_matrix(y))
+
+
+def uav_speed_mps(y: np.ndarray) -> Any:
+    """Ground speed of the UAV's centre of mass."""
+    return np.sqrt(y[20] ** 2 + y[21] ** 2 + y[22] ** 2)
+
+
+def uav_height_m(y: np.ndarray, model: PhysicsModel) -> Any:
+    """Altitude of the UAV's reference point above the rails."""
+    return -uav_reference_f(y, model)[2]

@@ -1,0 +1,333 @@
+"""The batched launcher simulator: RK4 steps, phase events and per-copy metrics.
+
+:class:`LauncherSim` holds the ``(26, N)`` state, each copy's time and phase, and advances
+them with fixed-step RK4. Phase switches happen per copy inside the batch:
+
+separation (attached to free)
+    when the platform's force on the UAV, normal to the platform, stops pushing. The
+    crossing is located inside the substep by linear interpolation of that force between
+    the step's first and last RK4 stage; the copy is integrated to the event, switched, and
+    integrated over the rest of the substep.
+first contact (free to captured, or a miss)
+    when the UAV's contact point P comes down through the platform plane; located the same
+    way from P's clearance at both ends of the substep. Inside the cart's footprint the
+    anchor A is recorded and the capture spring-damper acts from then on; outside it is a
+    miss (recorded; the UAV flies on). Detection is armed for copies that start free;
+    a UAV that separated on take-off is not re-captured.
+
+Copies with an event are re-integrated as a gathered subset, so a copy's arithmetic is the
+same alone or in any batch (bit for bit). A non-finite state raises
+:class:`NonFiniteStateError` naming the copies.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import quantities as qty
+from ._alloc import tune_malloc
+from .dynamics import Aux, Inputs, Modes, derivative
+from .equilibrium import mount_uav
+from .integrator import RK4
+from .model import PhysicsModel
+from .params import BatchParams, LauncherParams, ParameterError, load_params
+from .state import NX, Phase
+
+
+class NonFiniteStateError(FloatingPointError):
+    """The state of some copies became NaN or infinite."""
+
+    def __init__(self, copies: np.ndarray, time_s: np.ndarray):
+        self.copies = copies
+        shown = ", ".join(str(int(i)) for i in copies[:20])
+        more = f" and {copies.size - 20} more" if copies.size > 20 else ""
+        super().__init__(
+            f"non-finite state in copies [{shown}]{more} at t = "
+            f"{np.round(time_s[copies[:5]], 6).tolist()} s"
+        )
+
+
+@dataclass
+class EventLog:
+    """Per-copy event records; NaN until the event happened."""
+
+    n: int
+    liftoff_time_s: np.ndarray = field(init=False)
+    liftoff_speed_mps: np.ndarray = field(init=False)
+    liftoff_distance_m: np.ndarray = field(init=False)
+    touchdown_time_s: np.ndarray = field(init=False)
+    touchdown_distance_m: np.ndarray = field(init=False)
+    touchdown_point_s: np.ndarray = field(init=False)  #: (3, N) P in s at first contact
+    touchdown_velocity_s: np.ndarray = field(init=False)  #: (3, N) P relative to the cart
+    miss_time_s: np.ndarray = field(init=False)
+    box_contact_time_s: np.ndarray = field(init=False)
+    peak_reaction_force_N: np.ndarray = field(init=False)
+    min_support_gap_m: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.clear(np.arange(self.n))
+
+    def clear(self, idx: Any) -> None:
+        """Forget the events of copies ``idx``."""
+        for name in ("liftoff_time_s", "liftoff_speed_mps", "liftoff_distance_m",
+                     "touchdown_time_s", "touchdown_distance_m", "miss_time_s",
+                     "box_contact_time_s"):
+            if not hasattr(self, name):
+                setattr(self, name, np.full(self.n, np.nan))
+            getattr(self, name)[idx] = np.nan
+        for name in ("touchdown_point_s", "touchdown_velocity_s"):
+            if not hasattr(self, name):
+                setattr(self, name, np.full((3, self.n), np.nan))
+            getattr(self, name)[:, idx] = np.nan
+        if not hasattr(self, "peak_reaction_force_N"):
+            self.peak_reaction_force_N = np.zeros(self.n)
+            self.min_support_gap_m = np.full(self.n, np.inf)
+        self.peak_reaction_force_N[idx] = 0.0
+        self.min_support_gap_m[idx] = np.inf
+
+
+def _as_batch(params: LauncherParams | BatchParams | str, num_copies: int | None,
+              overrides: dict[str, Any] | None) -> BatchParams:
+    if isinstance(params, str):
+        params = load_params(params)
+    if isinstance(params, BatchParams):
+        if overrides:
+            raise ParameterError("overrides are not allowed with BatchParams: build them in")
+        if num_copies is not None and num_copies != params.num_copies:
+            raise ParameterError(
+                f"num_copies = {num_copies} is not allowed: the BatchParams hold "
+                f"{params.num_copies} copies"
+            )
+        return params
+    return params.batch(1 if num_copies is None else num_copies, overrides)
+
+
+class LauncherSim:
+    """N copies of the coupled cart-UAV model, advanced together with fixed-step RK4.
+
+    Parameters
+    ----------
+    params
+        a parameter set (name, :class:`LauncherParams`) or per-copy :class:`BatchParams`.
+    num_copies
+        batch size N (default 1, or the size of ``params`` when it is a batch).
+    overrides
+        per-copy overrides ``{"group.field": scalar or (N,) array}``.
+    contact
+        whether first contact with the platform is detected (False for UAV-only runs).
+    """
+
+    def __init__(self, params: LauncherParams | BatchParams | str = "gabriel",
+                 num_copies: int | None = None, overrides: dict[str, Any] | None = None, *,
+                 contact: bool = True):
+        tune_malloc()
+        bp = _as_batch(params, num_copies, overrides)
+        self.params = bp.base
+        self.model = PhysicsModel(bp)
+        self.n = bp.num_copies
+        self.dt = float(self.params.numerics.dt_s)
+        self.substeps = self.params.substeps
+        self.contact = contact
+        self._y = np.zeros((NX, self.n))
+        self._y_next = np.zeros((NX, self.n))
+        self.t = np.zeros(self.n)
+        self.modes = Modes.empty(self.n)
+        self.armed = np.zeros(self.n, dtype=bool)
+        self.uav_x0 = np.zeros(self.n)
+        self._clearance = np.full(self.n, np.inf)
+        self.events = EventLog(self.n)
+        self._rk = RK4(self.n)
+        self._aux0 = Aux()
+        self._aux1 = Aux()
+
+    # ---- state --------------------------------------------------------------------------
+    @property
+    def state(self) -> np.ndarray:
+        """The current ``(26, N)`` state (a live view: copy it to keep it)."""
+        return self._y
+
+    @property
+    def phase(self) -> np.ndarray:
+        """Per-copy :class:`Phase` values (int8)."""
+        return self.modes.phase
+
+    def set_state(self, y: np.ndarray, phase: Any, idx: Any = None, *,
+                  cooling_state: np.ndarray | None = None) -> None:
+        """Start copies ``idx`` (default all) from state ``y`` (``(26, len(idx))``).
+
+        The suspension is field-cooled at ``cooling_state`` (default: ``y`` itself): the
+        lateral box positions, gaps and the roll/pitch attitude there are the flux-trapping
+        references. Attached copies get their UAV rows from the mounting. Events and metrics
+        of these copies are cleared.
+        """
+        idx = np.arange(self.n) if idx is None else np.atleast_1d(np.asarray(idx))
+        y = np.asarray(y, dtype=float)
+        if y.ndim == 1:
+            y = y[:, None]
+        if y.shape != (NX, idx.size):
+            raise ValueError(f"state shape {y.shape} is not allowed: must be ({NX}, {idx.size})")
+        phase = np.broadcast_to(np.asarray(phase, dtype=np.int8), (idx.size,))
+        if not np.all(np.isin(phase, [p.value for p in Phase])):
+            raise ValueError(f"phase = {phase} is not allowed: must be one of {list(Phase)}")
+        if not np.all(np.isfinite(y)):
+            bad = np.flatnonzero(~np.all(np.isfinite(y), axis=0))
+            raise NonFiniteStateError(idx[bad], np.zeros(self.n))
+        y = y.copy()
+        for sl in (slice(3, 7), slice(16, 20)):
+            y[sl] /= np.sqrt(np.sum(y[sl] ** 2, axis=0))
+        sub = self.model.take(idx)
+        att = phase == Phase.ATTACHED
+        if att.any():
+            mount_uav(sub, y, att)
+        self._y[:, idx] = y
+        self.t[idx] = 0.0
+        self.modes.phase[idx] = phase
+        self.modes.anchor_s[:, idx] = 0.0
+        self._cool(idx, y if cooling_state is None else np.asarray(cooling_state, dtype=float),
+                   sub)
+        self.modes.refresh()
+        self.armed[idx] = self.contact & (phase == Phase.FREE)
+        self.uav_x0[idx] = qty.uav_reference_f(y, sub)[0]
+        self._clearance[idx] = np.where(self.armed[idx], qty.platform_clearance_m(y, sub), np.inf)
+        self.events.clear(idx)
+
+    def _cool(self, idx: np.ndarray, y: np.ndarray, sub: PhysicsModel) -> None:
+        pos = qty.box_points_m(y, sub)
+        r = qty.cart_attitude_in_track(y, sub)
+        self.modes.cool_y_m[:, idx] = pos[1]
+        self.modes.cool_h_m[:, idx] = -pos[2]
+        self.modes.cool_pitch[idx] = r[6]
+        self.modes.cool_roll[idx] = r[7]
+
+    # ---- stepping -----------------------------------------------------------------------
+    def step(self, motor_force_N: Any, wind_f: Any = None, uav_force_f: Any = None,
+             substeps: int = 1) -> None:
+        """Advance every copy by ``substeps`` physics steps with inputs held constant.
+
+        ``motor_force_N``: commanded motor thrust per copy (N,) or scalar (clipped to the
+        motor limit); ``wind_f``: wind ``(3,)`` or ``(3, N)``; ``uav_force_f``: extra force on
+        the UAV ``(3,)`` or ``(3, N)``.
+        """
+        n = self.n
+        u = Inputs(
+            np.broadcast_to(np.asarray(motor_force_N, dtype=float), (n,)),
+            None if wind_f is None else np.broadcast_to(
+                np.asarray(wind_f, dtype=float).reshape(3, -1), (3, n)),
+            None if uav_force_f is None else np.broadcast_to(
+                np.asarray(uav_force_f, dtype=float).reshape(3, -1), (3, n)),
+        )
+        for _ in range(int(substeps)):
+            self._substep(u)
+        if not np.isfinite(self._y).all():
+            bad = np.flatnonzero(~np.isfinite(self._y).all(axis=0))
+            raise NonFiniteStateError(bad, self.t)
+
+    def _rhs(self, model: PhysicsModel, u: Inputs, modes: Modes):  # noqa: ANN202
+        def rhs(t: Any, y: np.ndarray, out: np.ndarray, aux: Aux | None) -> np.ndarray:
+            return derivative(t, y, model, u, modes, out, aux)
+
+        return rhs
+
+    def _substep(self, u: Inputs) -> None:
+        y0, y1 = self._y, self._y_next
+        modes, model = self.modes, self.model
+        a0, a1 = self._aux0, self._aux1
+        self._rk.step(self._rhs(model, u, modes), self.t, y0, self.dt, y1, a0, a1)
+        _finish_step(model, modes, y1)
+        self._track(a0)
+        events = []
+        if modes.any_attached:
+            p0, p1 = a0.push_N, a1.push_N
+            sep = modes.attached & (p1 <= 0.0)
+            if sep.any():
+                idx = np.flatnonzero(sep)
+                theta = _crossing(p0[idx], p1[idx])
+                events.append(("separation", idx, theta))
+        if self.armed.any():
+            c1 = np.where(self.armed, qty.platform_clearance_m(y1, model), np.inf)
+            hit = self.armed & (c1 <= 0.0)
+            if hit.any():
+                idx = np.flatnonzero(hit)
+                theta = _crossing(self._clearance[idx], c1[idx])
+                events.append(("contact", idx, theta))
+            self._clearance = c1
+        for kind, idx, theta in events:
+            self._resolve(kind, idx, theta, y0, y1, u)
+        self._y, self._y_next = y1, y0
+        self.t += self.dt
+
+    def _resolve(self, kind: str, idx: np.ndarray, theta: np.ndarray, y0: np.ndarray,
+                 y1: np.ndarray, u: Inputs) -> None:
+        """Integrate copies ``idx`` to their event, switch them, and finish the substep."""
+        model = self.model.take(idx)
+        modes = self.modes.take(idx)
+        uu = u.take(idx)
+        rk = RK4(idx.size)
+        t0 = self.t[idx]
+        dt1 = theta * self.dt
+        ye = np.empty((NX, idx.size))
+        rk.step(self._rhs(model, uu, modes), t0, y0[:, idx], dt1, ye)
+        _finish_step(model, modes, ye)
+        te = t0 + dt1
+        if kind == "separation":
+            modes.phase[:] = Phase.FREE
+            self.events.liftoff_time_s[idx] = te
+            self.events.liftoff_speed_mps[idx] = qty.uav_speed_mps(ye)
+            self.events.liftoff_distance_m[idx] = qty.uav_reference_f(ye, model)[0] - \
+                self.uav_x0[idx]
+        else:
+            p = np.asarray(qty.contact_point_s(ye, model))
+            inside = (np.abs(p[0]) <= 0.5 * model.cart_length) & (
+                np.abs(p[1]) <= 0.5 * model.cart_width)
+            self.armed[idx] = False
+            self._clearance[idx] = np.inf
+            hit = idx[inside]
+            self.events.touchdown_time_s[hit] = te[inside]
+            self.events.touchdown_point_s[:, hit] = p[:, inside]
+            self.events.touchdown_velocity_s[:, hit] = np.asarray(
+                qty.contact_velocity_s(ye, model))[:, inside]
+            self.events.touchdown_distance_m[hit] = (
+                qty.uav_reference_f(ye, model)[0][inside] - self.uav_x0[hit])
+            self.events.miss_time_s[idx[~inside]] = te[~inside]
+            modes.phase[inside] = Phase.CAPTURED
+            modes.anchor_s[:, inside] = p[:, inside]
+            if not inside.any():
+                return  # a miss changes no dynamics: the full substep stands
+        modes.refresh()
+        yf = np.empty_like(ye)
+        rk.step(self._rhs(model, uu, modes), te, ye, self.dt - dt1, yf)
+        _finish_step(model, modes, yf)
+        y1[:, idx] = yf
+        self.modes.put(idx, modes)
+
+    def _track(self, aux: Aux) -> None:
+        ev = self.events
+        g = aux.gaps_m
+        gmin = np.minimum(np.minimum(g[0], g[1]), np.minimum(g[2], g[3]))
+        np.minimum(ev.min_support_gap_m, gmin, out=ev.min_support_gap_m)
+        touching = (gmin <= 0.0) & np.isnan(ev.box_contact_time_s)
+        if touching.any():
+            ev.box_contact_time_s[touching] = self.t[touching]
+        if aux.reaction_f is not None:
+            f = aux.reaction_f
+            mag = np.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+            np.maximum(ev.peak_reaction_force_N, mag, out=ev.peak_reaction_force_N)
+
+
+def _crossing(g0: np.ndarray, g1: np.ndarray) -> np.ndarray:
+    """Fraction of the step at which a function going from ``g0 > 0`` to ``g1 <= 0`` is 0."""
+    g0 = np.maximum(g0, 0.0)
+    denom = g0 - g1
+    return np.clip(np.where(denom > 0.0, g0 / np.where(denom > 0.0, denom, 1.0), 0.0), 0.0, 1.0)
+
+
+def _finish_step(model: PhysicsModel, modes: Modes, y: np.ndarray) -> None:
+    """Renormalise the quaternions and project attached UAVs back onto their mounting."""
+    for a, b in ((3, 7), (16, 20)):
+        q = y[a:b]
+        q /= np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    if modes.any_attached:
+        mount_uav(model, y, modes.attached)

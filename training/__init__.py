@@ -1,0 +1,1 @@
+"""maglaunch training."""
