@@ -59,7 +59,7 @@ def _p(unit: str, rule: str = "finite", lo: float | None = None, hi: float | Non
 class EnvironmentParams:
     """Gravity, air and the track's orientation."""
 
-    gravity_mps2: float = _p("m/s^2", "positive")
+    gravity_mps2: float = _p("m/s^2", "nonnegative")
     sea_level_density_kgpm3: float = _p("kg/m^3", "positive")
     density_height_scale_m: float = _p("m", "positive")
     density_exponent: float = _p("1", "positive")
@@ -249,7 +249,7 @@ def _first_bad(arr: np.ndarray, rule: str, meta: Mapping[str, Any]) -> str:
     elif rule == "range":
         ok &= (arr >= meta["lo"]) & (arr <= meta["hi"])
     idx = np.flatnonzero(~ok)
-    return f"copy {int(idx[0])} = {arr[idx[0]]!r} ({idx.size} bad copies)"
+    return f"copy {int(idx[0])} = {float(arr[idx[0]])!r} ({idx.size} bad copies)"
 
 
 def _unknown(path: str, key: str, allowed: list[str]) -> ParameterError:

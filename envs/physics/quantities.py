@@ -144,3 +144,45 @@ def uav_speed_mps(y: np.ndarray) -> Any:
 def uav_height_m(y: np.ndarray, model: PhysicsModel) -> Any:
     """Altitude of the UAV's reference point above the rails."""
     return -uav_reference_f(y, model)[2]
+
+
+def mechanical_energy_J(y: np.ndarray, model: PhysicsModel, modes: Any) -> Any:
+    """Kinetic plus potential energy of every conservative force of the model.
+
+    Potentials: gravity ``-m g z``; Meissner ``F0/4 lambda exp(-h/lambda)`` and contact
+    ``k_c/2 h^2`` (h < 0) per box; flux-trapping springs ``k_y/2 (y - y_c)^2`` and
+    ``k_z/2 (h - h_c)^2`` per box and ``k/2 (X - X_c)^2`` in pitch and roll; the motor's
+    vertical spring ``k_Ns/2 (h_forcer - h0)^2``; the capture spring ``k_r/2 |P - A|^2``.
+    Damping, thrust, aerodynamics and the motor's thrust do work and are not included.
+    """
+    r_s, r_b = cart_matrix(y), uav_matrix(y)
+    w_s, w_b = _rows(y, slice(10, 13)), _rows(y, slice(23, 26))
+    ke = 0.5 * model.m_s * (y[7] ** 2 + y[8] ** 2 + y[9] ** 2)
+    ke = ke + 0.5 * model.m_b * (y[20] ** 2 + y[21] ** 2 + y[22] ** 2)
+    from .model import sym_apply
+
+    ke = ke + 0.5 * sum(a * b for a, b in zip(w_s, sym_apply(model.I_s, w_s), strict=True))
+    ke = ke + 0.5 * sum(a * b for a, b in zip(w_b, sym_apply(model.I_b, w_b), strict=True))
+    pe = -(model.m_s * y[2] + model.m_b * y[15]) * model.g
+    pos = box_points_m(y, model)
+    gap = -np.asarray(pos[2])
+    lam = 1.0 / model.inv_lambda
+    per_box = model.F0_box * lam * np.exp(-gap / lam)
+    per_box = per_box + 0.5 * model.k_contact * np.minimum(gap, 0.0) ** 2
+    per_box = per_box + 0.5 * model.k_y * (np.asarray(pos[1]) - modes.cool_y_m) ** 2
+    per_box = per_box + 0.5 * model.k_z * (gap - modes.cool_h_m) ** 2
+    pe = pe + per_box.sum(axis=0)
+    r = cart_attitude_in_track(y, model)
+    pe = pe + 0.5 * model.k_pitch * (r[6] - modes.cool_pitch) ** 2
+    pe = pe + 0.5 * model.k_roll * (r[7] - modes.cool_roll) ** 2
+    c = model.box_mean
+    x_m = _rows(y, slice(0, 3)) if model.level_track else rotate_t(model.R_fm, _rows(y, slice(0, 3)))
+    h_forcer = -(x_m[2] + r[6] * c[0] + r[7] * c[1] + r[8] * c[2])
+    pe = pe + 0.5 * model.k_Ns * (h_forcer - model.h0) ** 2
+    if modes.any_captured:
+        a_rel = tuple(modes.anchor_s[i] - model.r_gs[i] for i in range(3))
+        arm_a = rotate(r_s, a_rel)
+        arm_p = rotate(r_b, model.contact_rel)
+        d2 = sum((y[13 + i] + arm_p[i] - y[i] - arm_a[i]) ** 2 for i in range(3))
+        pe = pe + np.where(modes.captured, 0.5 * model.k_r * d2, 0.0)
+    return ke + pe

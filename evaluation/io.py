@@ -1,0 +1,76 @@
+"""Atomic file writing: a reader never sees a half-written result."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import tempfile
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import IO, Any
+
+
+def atomic_write(path: str | Path, write: Callable[[IO[Any]], None], mode: str = "w") -> Path:
+    """Write ``path`` through ``write(fh)`` into a temporary file, then rename it in place."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        kw = {"encoding": "utf-8", "newline": ""} if "b" not in mode else {}
+        with os.fdopen(fd, mode, **kw) as fh:
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def write_json(path: str | Path, data: Any) -> Path:
+    """Atomically write ``data`` as indented JSON (NaN is written as null)."""
+    text = json.dumps(_clean(data), indent=2, sort_keys=False, allow_nan=False) + "\n"
+    return atomic_write(path, lambda fh: fh.write(text))
+
+
+def write_csv(path: str | Path, columns: Sequence[str], rows: Iterable[Sequence[Any]]) -> Path:
+    """Atomically write a CSV with a header row."""
+
+    def write(fh: IO[str]) -> None:
+        w = csv.writer(fh)
+        w.writerow(columns)
+        for r in rows:
+            w.writerow([_fmt(v) for v in r])
+
+    return atomic_write(path, write)
+
+
+def write_columns_csv(path: str | Path, data: Mapping[str, Sequence[Any]]) -> Path:
+    """Atomically write a CSV from equal-length columns."""
+    cols = list(data)
+    return write_csv(path, cols, zip(*(data[c] for c in cols), strict=True))
+
+
+def _fmt(v: Any) -> Any:
+    if isinstance(v, float):
+        return repr(v)
+    if hasattr(v, "item"):
+        return _fmt(v.item())
+    return v
+
+
+def _clean(x: Any) -> Any:
+    if isinstance(x, Mapping):
+        return {str(k): _clean(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_clean(v) for v in x]
+    if hasattr(x, "item") and not isinstance(x, str):
+        x = x.item()
+    if isinstance(x, float) and x != x:
+        return None
+    if isinstance(x, float) and x in (float("inf"), float("-inf")):
+        return None
+    return x
