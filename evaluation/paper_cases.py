@@ -52,13 +52,17 @@ class CaseResult:
     results: dict[str, Any]
 
 
-def _batch_params(sets: list[str], per_set: list[dict[str, float]]) -> tuple[Any, list[str]]:
-    """One batch over ``sets x per_set``: per-copy overrides, copy order set-major."""
-    base = load_params(sets[0], warn=False)
+def _batch_params(sets: list[str], per_set: list[dict[str, float]],
+                  common: dict[str, Any] | None = None) -> tuple[Any, list[str]]:
+    """One batch over ``sets x per_set``: per-copy overrides, copy order set-major.
+
+    ``common``: scalar overrides applied to every set (e.g. ``numerics.dt_s``).
+    """
+    base = load_params(sets[0], common, warn=False)
     labels, overrides = [], {}
     rows = []
     for s in sets:
-        p = load_params(s, warn=False)
+        p = load_params(s, common, warn=False)
         for ov in per_set:
             rows.append({"cart.mass_kg": p.cart.mass_kg, **ov})
             labels.append(s)
@@ -66,7 +70,7 @@ def _batch_params(sets: list[str], per_set: list[dict[str, float]]) -> tuple[Any
         overrides[key] = np.array([r[key] for r in rows], dtype=float)
     others = [s for s in sets if s != sets[0]]
     for s in others:  # every set must differ from the first only in what is batched
-        diff = _differences(base, load_params(s, warn=False))
+        diff = _differences(base, load_params(s, common, warn=False))
         if set(diff) - set(overrides):
             raise ValueError(f"parameter sets {sets[0]} and {s} differ in {sorted(diff)}, "
                              f"which the batch does not carry per copy")
@@ -134,10 +138,11 @@ def _reaction_now(sim: LauncherSim) -> np.ndarray:
     return np.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2)
 
 
-def run_takeoff(sets: list[str]) -> dict[tuple[str, str], CaseResult]:
-    """Cases sim1-sim3 for every set, in one batch."""
+def run_takeoff(sets: list[str], common: dict[str, Any] | None = None,
+                after_liftoff_s: float = AFTER_LIFTOFF_S) -> dict[tuple[str, str], CaseResult]:
+    """Cases sim1-sim3 for every set, in one batch (``common``: overrides for all)."""
     names = list(TAKEOFF_CASES)
-    bp, labels = _batch_params(sets, [TAKEOFF_CASES[c] for c in names])
+    bp, labels = _batch_params(sets, [TAKEOFF_CASES[c] for c in names], common)
     sim = LauncherSim(bp)
     sim.set_state(rest_state(sim.model, 0.0, loaded=True), Phase.ATTACHED)
     rec = _Recorder(sim)
@@ -150,7 +155,7 @@ def run_takeoff(sets: list[str]) -> dict[tuple[str, str], CaseResult]:
         sim.step(motor, substeps=per_sample)
         rec.sample()
         lifted = ~np.isnan(sim.events.liftoff_time_s)
-        end = np.where(lifted, sim.events.liftoff_time_s + AFTER_LIFTOFF_S, np.inf)
+        end = np.where(lifted, sim.events.liftoff_time_s + after_liftoff_s, np.inf)
     out = {}
     ev = sim.events
     for i, (s, case) in enumerate(zip(labels, names * len(sets), strict=True)):
@@ -162,10 +167,11 @@ def run_takeoff(sets: list[str]) -> dict[tuple[str, str], CaseResult]:
             "liftoff_time_s": lo,
             "liftoff_speed_mps": float(ev.liftoff_speed_mps[i]),
             "liftoff_distance_m": float(ev.liftoff_distance_m[i]),
-            "min_height_after_liftoff_m": float(hist["height"][after].min()),
-            "sinks_below_liftoff_height": bool(hist["height"][after].min() < h_lo - 1e-4),
-            "max_pitch_within_0.3s_rad": float(
-                hist["theta"][after & (hist["t"] <= lo + 0.3)].max()),
+            "min_height_after_liftoff_m": float(np.min(hist["height"][after], initial=np.inf)),
+            "sinks_below_liftoff_height": bool(
+                np.min(hist["height"][after], initial=np.inf) < h_lo - 1e-4),
+            "max_pitch_within_0.3s_rad": float(np.max(
+                hist["theta"][after & (hist["t"] <= lo + 0.3)], initial=-np.inf)),
             "max_cart_pitch_rad": float(np.abs(hist["cart_pitch"][hist["t"] <= lo]).max()),
             "gap_loaded_mm": float(1e3 * hist["gap_mean"][0]),
         }
@@ -173,11 +179,12 @@ def run_takeoff(sets: list[str]) -> dict[tuple[str, str], CaseResult]:
     return out
 
 
-def run_landing(sets: list[str], t_after_capture_s: float = 4.0) -> dict[tuple[str, str],
-                                                                         CaseResult]:
-    """P2's landing for every set, in one batch."""
+def run_landing(sets: list[str], common: dict[str, Any] | None = None,
+                t_after_capture_s: float = 4.0) -> dict[tuple[str, str], CaseResult]:
+    """P2's landing for every set, in one batch (``common``: overrides for all)."""
     bp, labels = _batch_params(sets, [{"uav.thrust_N": LANDING["thrust_N"],
-                                       "aero.drag_coefficient_0": LANDING["drag_coefficient_0"]}])
+                                       "aero.drag_coefficient_0": LANDING["drag_coefficient_0"]}],
+                               common)
     n = bp.num_copies
     uav = uav_flight_state(np.full(n, LANDING["altitude_m"]), LANDING["airspeed_mps"],
                            LANDING["flight_path_rad"], LANDING["pitch_rad"], 0.0)
@@ -221,9 +228,10 @@ def run_landing(sets: list[str], t_after_capture_s: float = 4.0) -> dict[tuple[s
     return out
 
 
-def run_vibration(sets: list[str]) -> dict[tuple[str, str], CaseResult]:
+def run_vibration(sets: list[str], common: dict[str, Any] | None = None,
+                  ) -> dict[tuple[str, str], CaseResult]:
     """P1's vibration check for every set (cart mass 1.4049 kg in all), in one batch."""
-    bp, labels = _batch_params(sets, [{"cart.mass_kg": VIBRATION["cart_mass_kg"]}])
+    bp, labels = _batch_params(sets, [{"cart.mass_kg": VIBRATION["cart_mass_kg"]}], common)
     sim = LauncherSim(bp)
     sim.set_state(rest_state(sim.model, 0.0, loaded=True), Phase.ATTACHED)
     loaded = equilibrium_gap_m(sim.model, True)

@@ -147,6 +147,18 @@ def motor_thrust(model: PhysicsModel, command_N: np.ndarray, v_track: Any) -> An
     return thrust
 
 
+def box_gaps_and_lateral(model: PhysicsModel, x_m: Any, r_m: Any) -> tuple[Any, Any]:
+    """Gaps ``h_i = -(z + R2 . b_i)`` and lateral positions ``y + R1 . b_i`` of the boxes.
+
+    ``x_m``: the cart's centre of mass and ``r_m`` its attitude, both in the track frame.
+    Shape ``(4, N)``. The one formula for both, used by the forces and the cooling state.
+    """
+    bx, by = model.box_rel
+    gap = (-(x_m[2] + r_m[8] * model.box_z_rel) - r_m[6] * bx) - r_m[7] * by
+    lat = ((x_m[1] + r_m[5] * model.box_z_rel) + r_m[3] * bx) + r_m[4] * by
+    return gap, lat
+
+
 def suspension(model: PhysicsModel, x_s: Any, v_s: Any, r_s: Any, w_f: Any, modes: Modes,
                command_N: np.ndarray, aux: Aux | None) -> tuple[Any, Any]:
     """Levitation, flux trapping, box contact and linear motor: force and moment on the cart.
@@ -164,10 +176,8 @@ def suspension(model: PhysicsModel, x_s: Any, v_s: Any, r_s: Any, w_f: Any, mode
         r = matmul_t(model.R_fm, r_s)
         x, v, w = rotate_t(model.R_fm, x_s), rotate_t(model.R_fm, v_s), rotate_t(model.R_fm, w_f)
     bx, by = model.box_rel
-    # gaps h_i = -(z + R2 . b_i); lateral positions y + R1 . b_i; normal velocities
-    # v_z + (w x r_i)_z = v_z + (w_x R1 - w_y R0) . b_i
-    gap = (-(x[2] + r[8] * model.box_z_rel) - r[6] * bx) - r[7] * by
-    lat = ((x[1] + r[5] * model.box_z_rel) + r[3] * bx) + r[4] * by
+    gap, lat = box_gaps_and_lateral(model, x, r)
+    # normal velocities v_z + (w x r_i)_z = v_z + (w_x R1 - w_y R0) . b_i
     c0 = w[0] * r[3] - w[1] * r[0]
     c1 = w[0] * r[4] - w[1] * r[1]
     c2 = w[0] * r[5] - w[1] * r[2]
@@ -183,13 +193,23 @@ def suspension(model: PhysicsModel, x_s: Any, v_s: Any, r_s: Any, w_f: Any, mode
     fy = -model.k_y * (lat - modes.cool_y_m)
     if aux is not None:
         aux.gaps_m = gap
-    sz = model.box_sums @ fz  # (sum F, sum b_x F, sum b_y F, sum b_z F)
-    sy = model.box_sums @ fy
+    # sums over the boxes, element by element (a BLAS product would not be bit-identical
+    # across batch sizes): sum F, sum b_x F, sum b_y F (and sum b_z F = b_z sum F)
+    sz0, sy0 = (fz[0] + fz[1]) + (fz[2] + fz[3]), (fy[0] + fy[1]) + (fy[2] + fy[3])
+    t = fz * bx
+    sz1 = (t[0] + t[1]) + (t[2] + t[3])
+    t = fz * by
+    sz2 = (t[0] + t[1]) + (t[2] + t[3])
+    t = fy * bx
+    sy1 = (t[0] + t[1]) + (t[2] + t[3])
+    t = fy * by
+    sy2 = (t[0] + t[1]) + (t[2] + t[3])
+    sz3, sy3 = model.box_z_rel * sz0, model.box_z_rel * sy0
     # moment about the centre of mass: sum r_i x (0, fy_i, fz_i) with r_i = R b_i
-    pz_x = r[0] * sz[1] + r[1] * sz[2] + r[2] * sz[3]
-    pz_y = r[3] * sz[1] + r[4] * sz[2] + r[5] * sz[3]
-    py_x = r[0] * sy[1] + r[1] * sy[2] + r[2] * sy[3]
-    py_z = r[6] * sy[1] + r[7] * sy[2] + r[8] * sy[3]
+    pz_x = r[0] * sz1 + r[1] * sz2 + r[2] * sz3
+    pz_y = r[3] * sz1 + r[4] * sz2 + r[5] * sz3
+    py_x = r[0] * sy1 + r[1] * sy2 + r[2] * sy3
+    py_z = r[6] * sy1 + r[7] * sy2 + r[8] * sy3
 
     # linear motor at the cart origin: thrust along x_m, vertical spring about h0
     thrust = motor_thrust(model, command_N, v[0])
@@ -198,7 +218,7 @@ def suspension(model: PhysicsModel, x_s: Any, v_s: Any, r_s: Any, w_f: Any, mode
     h_forcer = (-(x[2] + r[8] * model.box_mean[2]) - r[6] * model.box_mean[0]) - r[7] * \
         model.box_mean[1]
     spring = model.k_Ns * (h_forcer - model.h0)  # along +z_m
-    force = (thrust, sy[0], sz[0] + spring)
+    force = (thrust, sy0, sz0 + spring)
     # flux-trapping roll and pitch restoring moments about x_m and y_m (gradients of
     # k/2 (X - X_c)^2 with X = z_m . x_s = R20 and Y = z_m . y_s = R21)
     kp = -model.k_pitch * (r[6] - modes.cool_pitch)

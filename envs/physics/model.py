@@ -123,8 +123,6 @@ class PhysicsModel:
         self.box_z_rel = float(rel[0, 2])
         self.box_rel = (rel[:, 0].reshape(4, 1).copy(), rel[:, 1].reshape(4, 1).copy())
         self.box_mean = tuple(float(c) for c in rel.mean(axis=0))
-        # rows: 1, b_x, b_y, b_z per box -> (sum F, sum b_x F, sum b_y F, sum b_z F)
-        self.box_sums = np.vstack([np.ones(4), rel.T]).copy()
         self.cart_length = p.cart.length_m
         self.cart_width = p.cart.width_m
         self.cart_drag = 0.5 * self.rho_ground * g("cart.drag_area_m2")

@@ -64,7 +64,18 @@ def box_points_m(y: np.ndarray, model: PhysicsModel) -> Vec:
 
 def support_gaps_m(y: np.ndarray, model: PhysicsModel) -> np.ndarray:
     """Gaps ``h`` of the four support boxes above the rail surface, shape ``(4, N)``."""
-    return -np.asarray(box_points_m(y, model)[2])
+    return box_gaps_and_lateral_m(y, model)[0]
+
+
+def box_gaps_and_lateral_m(y: np.ndarray, model: PhysicsModel) -> tuple[Any, Any]:
+    """Gaps and lateral track positions of the four boxes, each ``(4, N)``, computed
+    exactly as the suspension forces compute them."""
+    from .dynamics import box_gaps_and_lateral
+
+    x = _rows(y, slice(0, 3))
+    if not model.level_track:
+        x = rotate_t(model.R_fm, x)
+    return box_gaps_and_lateral(model, x, cart_attitude_in_track(y, model))
 
 
 def cart_attitude_in_track(y: np.ndarray, model: PhysicsModel) -> tuple[Any, ...]:

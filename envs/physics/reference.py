@@ -54,10 +54,10 @@ def simulate_reference(params: LauncherParams | BatchParams, y0: np.ndarray, pha
     modes.refresh()
     if phase0 == Phase.ATTACHED:
         mount_uav(model, y, np.ones(1, dtype=bool))
-    pos = qty.box_points_m(y, model)
+    gap, lat = qty.box_gaps_and_lateral_m(y, model)
     r = qty.cart_attitude_in_track(y, model)
-    modes.cool_y_m[:] = pos[1]
-    modes.cool_h_m[:] = -pos[2]
+    modes.cool_y_m[:] = lat
+    modes.cool_h_m[:] = gap
     modes.cool_pitch[:] = r[6]
     modes.cool_roll[:] = r[7]
     out = np.empty((NX, 1))

@@ -195,10 +195,10 @@ class LauncherSim:
         self.events.clear(idx)
 
     def _cool(self, idx: np.ndarray, y: np.ndarray, sub: PhysicsModel) -> None:
-        pos = qty.box_points_m(y, sub)
+        gap, lat = qty.box_gaps_and_lateral_m(y, sub)
         r = qty.cart_attitude_in_track(y, sub)
-        self.modes.cool_y_m[:, idx] = pos[1]
-        self.modes.cool_h_m[:, idx] = -pos[2]
+        self.modes.cool_y_m[:, idx] = lat
+        self.modes.cool_h_m[:, idx] = gap
         self.modes.cool_pitch[idx] = r[6]
         self.modes.cool_roll[idx] = r[7]
 
@@ -292,10 +292,16 @@ class LauncherSim:
             self.events.touchdown_distance_m[hit] = (
                 qty.uav_reference_f(ye, model)[0][inside] - self.uav_x0[hit])
             self.events.miss_time_s[idx[~inside]] = te[~inside]
-            modes.phase[inside] = Phase.CAPTURED
-            modes.anchor_s[:, inside] = p[:, inside]
             if not inside.any():
                 return  # a miss changes no dynamics: the full substep stands
+            # only the captured copies switch and finish the substep from the event
+            keep = np.flatnonzero(inside)
+            idx, te, dt1, ye = idx[keep], te[keep], dt1[keep], ye[:, keep]
+            model, uu = model.take(keep), uu.take(keep)
+            modes = modes.take(keep)
+            rk = RK4(idx.size)
+            modes.phase[:] = Phase.CAPTURED
+            modes.anchor_s[:] = p[:, keep]
         modes.refresh()
         yf = np.empty_like(ye)
         rk.step(self._rhs(model, uu, modes), te, ye, self.dt - dt1, yf)
