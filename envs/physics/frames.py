@@ -51,19 +51,38 @@ Mat3: TypeAlias = tuple[Scalar, Scalar, Scalar, Scalar, Scalar, Scalar, Scalar, 
 def quat_to_matrix(q: Quat) -> Mat3:
     """Rotation matrix ``R(q)`` (body to ``f``) of a unit quaternion ``(w, x, y, z)``."""
     w, x, y, z = q
-    xx, yy, zz = x * x, y * y, z * z
-    xy, xz, yz = x * y, x * z, y * z
-    wx, wy, wz = w * x, w * y, w * z
+    x2, y2, z2 = x + x, y + y, z + z
+    xx, yy, zz = x * x2, y * y2, z * z2
+    xy, xz, yz = x * y2, x * z2, y * z2
+    wx, wy, wz = w * x2, w * y2, w * z2
     return (
-        1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy),
-        2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx),
-        2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy),
+        1.0 - (yy + zz), xy - wz, xz + wy,
+        xy + wz, 1.0 - (xx + zz), yz - wx,
+        xz - wy, yz + wx, 1.0 - (xx + yy),
     )  # fmt: skip
+
+
+def _is_zero(a: Scalar) -> bool:
+    return isinstance(a, float | int) and a == 0
+
+
+def lin3(a0: Scalar, b0: Scalar, a1: Scalar, b1: Scalar, a2: Scalar, b2: Scalar) -> Scalar:
+    """``a0 b0 + a1 b1 + a2 b2``, skipping terms with a constant zero factor."""
+    acc = None
+    for a, b in ((a0, b0), (a1, b1), (a2, b2)):
+        if _is_zero(a) or _is_zero(b):
+            continue
+        t = b if (isinstance(a, float | int) and a == 1) else a * b
+        acc = t if acc is None else acc + t
+    return 0.0 if acc is None else acc
 
 
 def rotate(r: Mat3, v: Vec3) -> Vec3:
     """``R v``: a body-frame vector expressed in the outer frame."""
     x, y, z = v
+    if _is_zero(x) or _is_zero(y) or _is_zero(z):
+        return (lin3(r[0], x, r[1], y, r[2], z), lin3(r[3], x, r[4], y, r[5], z),
+                lin3(r[6], x, r[7], y, r[8], z))
     return (
         r[0] * x + r[1] * y + r[2] * z,
         r[3] * x + r[4] * y + r[5] * z,
@@ -74,6 +93,9 @@ def rotate(r: Mat3, v: Vec3) -> Vec3:
 def rotate_t(r: Mat3, v: Vec3) -> Vec3:
     """``R^T v``: an outer-frame vector expressed in the body frame."""
     x, y, z = v
+    if _is_zero(x) or _is_zero(y) or _is_zero(z):
+        return (lin3(r[0], x, r[3], y, r[6], z), lin3(r[1], x, r[4], y, r[7], z),
+                lin3(r[2], x, r[5], y, r[8], z))
     return (
         r[0] * x + r[3] * y + r[6] * z,
         r[1] * x + r[4] * y + r[7] * z,

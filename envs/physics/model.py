@@ -108,6 +108,11 @@ class PhysicsModel:
         # m -> f: first the inclination about y, then the tilt about x (both small)
         self.R_fm = matmul(axis_rotation("y", incl), axis_rotation("x", tilt))
         self.rho_ground = self.rho0 * (1.0 - self.altitude0 / self.rho_scale) ** self.rho_exp
+        # binomial series of rho0 (1 - x)^n: c_k = rho0 C(n, k) (-1)^k
+        coef = [self.rho0]
+        for k in range(1, 9):
+            coef.append(coef[-1] * (self.rho_exp - k + 1) / k * -1.0)
+        self.rho_series = tuple(coef)
 
         # ---- cart --------------------------------------------------------------------
         self.m_s = g("cart.mass_kg")
@@ -123,12 +128,16 @@ class PhysicsModel:
         self.box_z_rel = float(rel[0, 2])
         self.box_rel = (rel[:, 0].reshape(4, 1).copy(), rel[:, 1].reshape(4, 1).copy())
         self.box_mean = tuple(float(c) for c in rel.mean(axis=0))
+        bxs, bys = rel[:, 0], rel[:, 1]
+        self.box_coord_sums = (4.0, float(bxs.sum()), float(bys.sum()), float(bxs @ bxs),
+                               float(bys @ bys), float(bxs @ bys))
         self.cart_length = p.cart.length_m
         self.cart_width = p.cart.width_m
         self.cart_drag = 0.5 * self.rho_ground * g("cart.drag_area_m2")
 
         # ---- levitation --------------------------------------------------------------
         self.F0_box = g("levitation.meissner_force_N") / 4.0
+        self.log_F0_box = np.log(self.F0_box)
         self.inv_lambda = 1.0 / g("levitation.decay_length_m")
         self.c_box = g("levitation.damping_Nspm") / 4.0
         self.k_y = g("levitation.lateral_stiffness_per_box_Npm")
@@ -185,6 +194,10 @@ class PhysicsModel:
         self.Cnb = g("aero.yaw_moment_slope_prad")
         self.Cnr = g("aero.yaw_damping")
         self.sin_stall = np.sin(g("aero.stall_alpha_rad"))
+        self.half_S = 0.5 * self.S
+        self.Cmq_half_c = 0.5 * self.Cmq * self.chord
+        self.Clp_half_b = 0.5 * self.Clp * self.span
+        self.Cnr_half_b = 0.5 * self.Cnr * self.span
         self.v_min = g("aero.min_airspeed_mps")
         self.inv_v_min = 1.0 / self.v_min
 
@@ -237,7 +250,7 @@ class PhysicsModel:
     def take(self, idx: np.ndarray) -> PhysicsModel:
         """The model of the copies ``idx`` (same values, arrays sliced)."""
         idx = np.asarray(idx)
-        if not any(isinstance(v, np.ndarray) for v in self.params.values.values()):
+        if not self.params.per_copy:
             sub = object.__new__(PhysicsModel)
             sub.__dict__.update(self.__dict__)
             sub.num_copies = int(idx.size)

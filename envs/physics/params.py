@@ -63,7 +63,7 @@ class EnvironmentParams:
     sea_level_density_kgpm3: float = _p("kg/m^3", "positive")
     density_height_scale_m: float = _p("m", "positive")
     density_exponent: float = _p("1", "positive")
-    launcher_altitude_m: float = _p("m", "range", -500.0, 10000.0)
+    launcher_altitude_m: float = _p("m", "range", -500.0, 3000.0)
     track_inclination_rad: float = _p("rad", "range", -0.5, 0.5)
     track_tilt_rad: float = _p("rad", "range", -0.5, 0.5)
 
@@ -486,12 +486,13 @@ class BatchParams:
     shared by all copies. ``take(idx)`` selects copies.
     """
 
-    __slots__ = ("base", "num_copies", "values")
+    __slots__ = ("base", "num_copies", "values", "per_copy")
 
     def __init__(self, base: LauncherParams, num_copies: int, values: dict[str, Any]):
         self.base = base
         self.num_copies = num_copies
         self.values = values
+        self.per_copy = tuple(k for k, v in values.items() if isinstance(v, np.ndarray))
 
     @classmethod
     def build(cls, base: LauncherParams, num_copies: int,
@@ -539,7 +540,11 @@ class BatchParams:
     def take(self, idx: np.ndarray) -> BatchParams:
         """Parameters of the copies ``idx`` (an integer index array)."""
         idx = np.asarray(idx)
-        vals = {k: (v[idx] if isinstance(v, np.ndarray) else v) for k, v in self.values.items()}
+        if not self.per_copy:
+            return BatchParams(self.base, int(idx.size), self.values)
+        vals = dict(self.values)
+        for k in self.per_copy:
+            vals[k] = vals[k][idx]
         return BatchParams(self.base, int(idx.size), vals)
 
     def copy_params(self, i: int) -> LauncherParams:

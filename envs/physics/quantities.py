@@ -95,13 +95,25 @@ def contact_point_s(y: np.ndarray, model: PhysicsModel) -> Vec:
 
 def platform_clearance_m(y: np.ndarray, model: PhysicsModel) -> Any:
     """Height of P above the platform plane (positive above): the touchdown event function."""
-    return model.platform_z - contact_point_s(y, model)[2]
+    r_s, r_b = cart_matrix(y), uav_matrix(y)
+    o = cart_origin_f(y, model, r_s)
+    arm = rotate(r_b, model.contact_rel)
+    p = (y[13] + arm[0] - o[0], y[14] + arm[1] - o[1], y[15] + arm[2] - o[2])
+    return model.platform_z - (r_s[2] * p[0] + r_s[5] * p[1] + r_s[8] * p[2])
 
 
 def contact_velocity_s(y: np.ndarray, model: PhysicsModel) -> Vec:
     """Velocity of P relative to the cart point it coincides with, in the cart frame."""
+    return contact_point_and_velocity_s(y, model)[1]
+
+
+def contact_point_and_velocity_s(y: np.ndarray, model: PhysicsModel) -> tuple[Vec, Vec]:
+    """P in the cart frame (from the cart origin) and its velocity relative to the cart."""
     r_s, r_b = cart_matrix(y), uav_matrix(y)
+    o = cart_origin_f(y, model, r_s)
     arm_p = rotate(r_b, model.contact_rel)
+    point = rotate_t(r_s, (y[13] + arm_p[0] - o[0], y[14] + arm_p[1] - o[1],
+                           y[15] + arm_p[2] - o[2]))
     p_f = (y[13] + arm_p[0], y[14] + arm_p[1], y[15] + arm_p[2])
     arm_a = (p_f[0] - y[0], p_f[1] - y[1], p_f[2] - y[2])  # from the cart's CoM
     w_s_f = rotate(r_s, _rows(y, slice(10, 13)))
@@ -109,7 +121,7 @@ def contact_velocity_s(y: np.ndarray, model: PhysicsModel) -> Vec:
     v_p = cross(w_b_f, arm_p)
     v_a = cross(w_s_f, arm_a)
     dv = tuple(y[20 + i] + v_p[i] - y[7 + i] - v_a[i] for i in range(3))
-    return rotate_t(r_s, dv)
+    return point, rotate_t(r_s, dv)
 
 
 def uav_air_velocity_b(y: np.ndarray, model: PhysicsModel, wind_f: Any = None) -> Vec:

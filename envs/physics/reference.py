@@ -56,10 +56,7 @@ def simulate_reference(params: LauncherParams | BatchParams, y0: np.ndarray, pha
         mount_uav(model, y, np.ones(1, dtype=bool))
     gap, lat = qty.box_gaps_and_lateral_m(y, model)
     r = qty.cart_attitude_in_track(y, model)
-    modes.cool_y_m[:] = lat
-    modes.cool_h_m[:] = gap
-    modes.cool_pitch[:] = r[6]
-    modes.cool_roll[:] = r[7]
+    modes.set_cooling(np.arange(1), model, lat, gap, r[6], r[7])
     out = np.empty((NX, 1))
     aux = Aux()
     events: dict[str, float] = {}

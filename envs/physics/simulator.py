@@ -138,6 +138,8 @@ class LauncherSim:
         self.armed = np.zeros(self.n, dtype=bool)
         self.uav_x0 = np.zeros(self.n)
         self._clearance = np.full(self.n, np.inf)
+        self._lag = np.zeros(self.n)  # time a copy stopped at an event still has to make up
+        self._lagging = False
         self.events = EventLog(self.n)
         self._rk = RK4(self.n)
         self._aux0 = Aux()
@@ -184,6 +186,8 @@ class LauncherSim:
             mount_uav(sub, y, att)
         self._y[:, idx] = y
         self.t[idx] = 0.0
+        self._lag[idx] = 0.0
+        self._lagging = bool(self._lag.any())
         self.modes.phase[idx] = phase
         self.modes.anchor_s[:, idx] = 0.0
         self._cool(idx, y if cooling_state is None else np.asarray(cooling_state, dtype=float),
@@ -197,10 +201,7 @@ class LauncherSim:
     def _cool(self, idx: np.ndarray, y: np.ndarray, sub: PhysicsModel) -> None:
         gap, lat = qty.box_gaps_and_lateral_m(y, sub)
         r = qty.cart_attitude_in_track(y, sub)
-        self.modes.cool_y_m[:, idx] = lat
-        self.modes.cool_h_m[:, idx] = gap
-        self.modes.cool_pitch[idx] = r[6]
-        self.modes.cool_roll[idx] = r[7]
+        self.modes.set_cooling(idx, sub, lat, gap, r[6], r[7])
 
     # ---- stepping -----------------------------------------------------------------------
     def step(self, motor_force_N: Any, wind_f: Any = None, uav_force_f: Any = None,
@@ -209,18 +210,22 @@ class LauncherSim:
 
         ``motor_force_N``: commanded motor thrust per copy (N,) or scalar (clipped to the
         motor limit); ``wind_f``: wind ``(3,)`` or ``(3, N)``; ``uav_force_f``: extra force on
-        the UAV ``(3,)`` or ``(3, N)``.
+        the UAV ``(3,)`` or ``(3, N)``. On return every copy has advanced by exactly
+        ``substeps * dt``.
         """
         n = self.n
+        # contiguous copies: NumPy's loops over broadcast (stride-0) views are slow
         u = Inputs(
-            np.broadcast_to(np.asarray(motor_force_N, dtype=float), (n,)),
-            None if wind_f is None else np.broadcast_to(
-                np.asarray(wind_f, dtype=float).reshape(3, -1), (3, n)),
-            None if uav_force_f is None else np.broadcast_to(
-                np.asarray(uav_force_f, dtype=float).reshape(3, -1), (3, n)),
+            np.ascontiguousarray(np.broadcast_to(np.asarray(motor_force_N, dtype=float), (n,))),
+            None if wind_f is None else np.ascontiguousarray(np.broadcast_to(
+                np.asarray(wind_f, dtype=float).reshape(3, -1), (3, n))),
+            None if uav_force_f is None else np.ascontiguousarray(np.broadcast_to(
+                np.asarray(uav_force_f, dtype=float).reshape(3, -1), (3, n))),
         )
         for _ in range(int(substeps)):
             self._substep(u)
+        if self._lagging:
+            self._catch_up(u)
         if not np.isfinite(self._y).all():
             bad = np.flatnonzero(~np.isfinite(self._y).all(axis=0))
             raise NonFiniteStateError(bad, self.t)
@@ -232,82 +237,100 @@ class LauncherSim:
         return rhs
 
     def _substep(self, u: Inputs) -> None:
+        """One RK4 step for all copies; copies with an event stop at it.
+
+        A copy whose phase switches inside the step is set to its state at the event
+        (RK4's continuous extension, no extra evaluation) and switched there; it lags the
+        other copies by the rest of the step, which its next step (``dt + lag``) or the
+        catch-up at the end of :meth:`step` makes up.
+        """
         y0, y1 = self._y, self._y_next
-        modes, model = self.modes, self.model
+        modes, model, rk = self.modes, self.model, self._rk
         a0, a1 = self._aux0, self._aux1
-        self._rk.step(self._rhs(model, u, modes), self.t, y0, self.dt, y1, a0, a1)
+        h = self.dt + self._lag if self._lagging else self.dt
+        rk.step(self._rhs(model, u, modes), self.t, y0, h, y1, a0, a1)
         _finish_step(model, modes, y1)
         self._track(a0)
-        events = []
+        t_old = self.t.copy() if self._lagging else None
+        self.t += h
+        self._lag[:] = 0.0
+        self._lagging = False
         if modes.any_attached:
             p0, p1 = a0.push_N, a1.push_N
             sep = modes.attached & (p1 <= 0.0)
             if sep.any():
                 idx = np.flatnonzero(sep)
-                theta = _crossing(p0[idx], p1[idx])
-                events.append(("separation", idx, theta))
+                self._event("separation", idx, _crossing(p0[idx], p1[idx]), h, y0, y1, t_old)
         if self.armed.any():
             c1 = np.where(self.armed, qty.platform_clearance_m(y1, model), np.inf)
             hit = self.armed & (c1 <= 0.0)
             if hit.any():
                 idx = np.flatnonzero(hit)
-                theta = _crossing(self._clearance[idx], c1[idx])
-                events.append(("contact", idx, theta))
+                self._event("contact", idx, _crossing(self._clearance[idx], c1[idx]), h, y0, y1,
+                            t_old)
+                c1[idx] = np.inf
             self._clearance = c1
-        for kind, idx, theta in events:
-            self._resolve(kind, idx, theta, y0, y1, u)
         self._y, self._y_next = y1, y0
-        self.t += self.dt
 
-    def _resolve(self, kind: str, idx: np.ndarray, theta: np.ndarray, y0: np.ndarray,
-                 y1: np.ndarray, u: Inputs) -> None:
-        """Integrate copies ``idx`` to their event, switch them, and finish the substep."""
+    def _event(self, kind: str, idx: np.ndarray, theta: np.ndarray, h: Any, y0: np.ndarray,
+               y1: np.ndarray, t_old: np.ndarray | None) -> None:
+        """Stop copies ``idx`` at their event inside the step just taken and switch them."""
+        hh = h[idx] if isinstance(h, np.ndarray) else h
+        rk = self._rk
+        ks = [k[:, idx] for k in (rk.k1, rk.k2, rk.k3, rk.k4)]
+        ye = _dense_output(y0[:, idx], ks, theta, hh)
         model = self.model.take(idx)
         modes = self.modes.take(idx)
-        uu = u.take(idx)
-        rk = RK4(idx.size)
-        t0 = self.t[idx]
-        dt1 = theta * self.dt
-        ye = np.empty((NX, idx.size))
-        rk.step(self._rhs(model, uu, modes), t0, y0[:, idx], dt1, ye)
         _finish_step(model, modes, ye)
-        te = t0 + dt1
+        t0 = self.t[idx] - hh if t_old is None else t_old[idx]
+        te = t0 + theta * hh
         if kind == "separation":
-            modes.phase[:] = Phase.FREE
             self.events.liftoff_time_s[idx] = te
             self.events.liftoff_speed_mps[idx] = qty.uav_speed_mps(ye)
             self.events.liftoff_distance_m[idx] = qty.uav_reference_f(ye, model)[0] - \
                 self.uav_x0[idx]
+            modes.phase[:] = Phase.FREE
         else:
-            p = np.asarray(qty.contact_point_s(ye, model))
+            p, vel = (np.asarray(a) for a in qty.contact_point_and_velocity_s(ye, model))
             inside = (np.abs(p[0]) <= 0.5 * model.cart_length) & (
                 np.abs(p[1]) <= 0.5 * model.cart_width)
             self.armed[idx] = False
-            self._clearance[idx] = np.inf
-            hit = idx[inside]
-            self.events.touchdown_time_s[hit] = te[inside]
-            self.events.touchdown_point_s[:, hit] = p[:, inside]
-            self.events.touchdown_velocity_s[:, hit] = np.asarray(
-                qty.contact_velocity_s(ye, model))[:, inside]
-            self.events.touchdown_distance_m[hit] = (
-                qty.uav_reference_f(ye, model)[0][inside] - self.uav_x0[hit])
             self.events.miss_time_s[idx[~inside]] = te[~inside]
             if not inside.any():
-                return  # a miss changes no dynamics: the full substep stands
-            # only the captured copies switch and finish the substep from the event
-            keep = np.flatnonzero(inside)
-            idx, te, dt1, ye = idx[keep], te[keep], dt1[keep], ye[:, keep]
-            model, uu = model.take(keep), uu.take(keep)
-            modes = modes.take(keep)
-            rk = RK4(idx.size)
+                return  # a miss changes no dynamics: the full step stands
+            if not inside.all():
+                keep = np.flatnonzero(inside)
+                idx, te, ye, p, vel = idx[keep], te[keep], ye[:, keep], p[:, keep], vel[:, keep]
+                model, modes = model.take(keep), modes.take(keep)
+            self.events.touchdown_time_s[idx] = te
+            self.events.touchdown_point_s[:, idx] = p
+            self.events.touchdown_velocity_s[:, idx] = vel
+            self.events.touchdown_distance_m[idx] = qty.uav_reference_f(ye, model)[0] - \
+                self.uav_x0[idx]
             modes.phase[:] = Phase.CAPTURED
-            modes.anchor_s[:] = p[:, keep]
-        modes.refresh()
-        yf = np.empty_like(ye)
-        rk.step(self._rhs(model, uu, modes), te, ye, self.dt - dt1, yf)
-        _finish_step(model, modes, yf)
-        y1[:, idx] = yf
+            modes.anchor_s[:] = p
+        y1[:, idx] = ye
+        self._lag[idx] = self.t[idx] - te
+        self.t[idx] = te
+        self._lagging = True
         self.modes.put(idx, modes)
+
+    def _catch_up(self, u: Inputs) -> None:
+        """Bring copies that stopped at an event in the last step up to the common time."""
+        idx = np.flatnonzero(self._lag > 0.0)
+        if idx.size:
+            model, modes, uu = self.model.take(idx), self.modes.take(idx), u.take(idx)
+            y = self._y[:, idx]
+            out = np.empty_like(y)
+            RK4(idx.size).step(self._rhs(model, uu, modes), self.t[idx], y, self._lag[idx], out)
+            _finish_step(model, modes, out)
+            self._y[:, idx] = out
+            self.t[idx] += self._lag[idx]
+            if self.armed[idx].any():
+                self._clearance[idx] = np.where(self.armed[idx],
+                                                qty.platform_clearance_m(out, model), np.inf)
+        self._lag[:] = 0.0
+        self._lagging = False
 
     def _track(self, aux: Aux) -> None:
         ev = self.events
@@ -328,6 +351,15 @@ def _crossing(g0: np.ndarray, g1: np.ndarray) -> np.ndarray:
     g0 = np.maximum(g0, 0.0)
     denom = g0 - g1
     return np.clip(np.where(denom > 0.0, g0 / np.where(denom > 0.0, denom, 1.0), 0.0), 0.0, 1.0)
+
+
+def _dense_output(y0: np.ndarray, k: list[np.ndarray], theta: np.ndarray, h: Any) -> np.ndarray:
+    """RK4's continuous extension (third order) at ``t0 + theta h`` from the stage slopes."""
+    t2, t3 = theta * theta, theta * theta * theta
+    b1 = theta - 1.5 * t2 + (2.0 / 3.0) * t3
+    b23 = t2 - (2.0 / 3.0) * t3
+    b4 = -0.5 * t2 + (2.0 / 3.0) * t3
+    return y0 + h * (b1 * k[0] + b23 * (k[1] + k[2]) + b4 * k[3])
 
 
 def _finish_step(model: PhysicsModel, modes: Modes, y: np.ndarray) -> None:
