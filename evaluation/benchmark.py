@@ -5,8 +5,9 @@
 Physics: N copies of a landing approach (random per copy, seeded: UAV at 18-27 m/s on a
 -0.03 to -0.08 rad glide that meets the resting cart 0.1-1.0 s after the start), stepped
 for 1 s simulated with fixed-step RK4 at the default 2 ms, so the timed window mixes free
-flight, first contacts (events) and captured copies as a landing episode does. Reported per N: physics substeps per second summed over copies
-(env.substeps/s) and simulated copy-seconds per wall-clock second.
+flight, first contacts (events) and captured copies as a landing episode does. Reported
+per N: physics substeps per second summed over copies (env.substeps/s) and simulated
+copy-seconds per wall-clock second.
 
 Reference: one copy of the same scenario integrated with ``scipy.integrate.solve_ivp``
 (RK45, rtol 1e-6, atol 1e-9, the papers' ode45 way, on the same right-hand side and with

@@ -102,8 +102,10 @@ class Modes:
         self._gains: tuple[Any, PhysicsModel | None] = ((), None)
 
     def capture_gains(self, model: PhysicsModel) -> tuple[Any, Any, Any, Any]:
-        """Negated capture coefficients ``(-k_r, -c_t, -(c_n - c_t), -c_rk)``, zero where
-        not captured."""
+        """Negated capture coefficients, zero where not captured.
+
+        ``(-k_r, -c_t, -(c_n - c_t), -c_rk)``, cached until the phases change.
+        """
         gains, owner = self._gains
         if owner is not model:
             on = self.captured.astype(float)

@@ -497,6 +497,7 @@ class BatchParams:
     @classmethod
     def build(cls, base: LauncherParams, num_copies: int,
               overrides: Mapping[str, Any]) -> BatchParams:
+        """Validate per-copy overrides of ``base`` for ``num_copies`` copies."""
         if not (isinstance(num_copies, int | np.integer) and num_copies >= 1):
             raise ParameterError(f"num_copies = {num_copies!r} is not allowed: must be an int >= 1")
         values: dict[str, Any] = {}

@@ -68,8 +68,10 @@ def support_gaps_m(y: np.ndarray, model: PhysicsModel) -> np.ndarray:
 
 
 def box_gaps_and_lateral_m(y: np.ndarray, model: PhysicsModel) -> tuple[Any, Any]:
-    """Gaps and lateral track positions of the four boxes, each ``(4, N)``, computed
-    exactly as the suspension forces compute them."""
+    """Gaps and lateral track positions of the four boxes, each ``(4, N)``.
+
+    Computed exactly as the suspension forces compute them.
+    """
     from .dynamics import box_gaps_and_lateral
 
     x = _rows(y, slice(0, 3))
@@ -199,7 +201,9 @@ def mechanical_energy_J(y: np.ndarray, model: PhysicsModel, modes: Any) -> Any:
     pe = pe + 0.5 * model.k_pitch * (r[6] - modes.cool_pitch) ** 2
     pe = pe + 0.5 * model.k_roll * (r[7] - modes.cool_roll) ** 2
     c = model.box_mean
-    x_m = _rows(y, slice(0, 3)) if model.level_track else rotate_t(model.R_fm, _rows(y, slice(0, 3)))
+    x_m = _rows(y, slice(0, 3))
+    if not model.level_track:
+        x_m = rotate_t(model.R_fm, x_m)
     h_forcer = -(x_m[2] + r[6] * c[0] + r[7] * c[1] + r[8] * c[2])
     pe = pe + 0.5 * model.k_Ns * (h_forcer - model.h0) ** 2
     if modes.any_captured:

@@ -1,0 +1,86 @@
+"""Command-line tools: the files and keys that other tools rely on (tasks.md section 7)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+from evaluation.reproduce_paper import CASES, SETS, print_table, write_outputs
+
+KEYS = {
+    "sim1": ("liftoff_time_s", "liftoff_speed_mps", "liftoff_distance_m"),
+    "sim2": ("liftoff_time_s", "liftoff_speed_mps", "liftoff_distance_m"),
+    "sim3": ("liftoff_time_s", "liftoff_speed_mps", "liftoff_distance_m"),
+    "landing": ("touchdown_time_s", "touchdown_distance_m", "peak_reaction_force_N"),
+    "vibration": ("period_s", "damping_ratio", "gap_loaded_mm", "gap_unloaded_mm"),
+}
+
+
+def run(*args, timeout=600):
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def test_reproduce_paper_writes_summary_histories_and_figures(paper_results, tmp_path, capsys):
+    results, summary = paper_results
+    write_outputs(tmp_path, results, summary)
+    data = json.loads((tmp_path / "summary.json").read_text())
+    assert sorted(data) == sorted(SETS)
+    for s in SETS:
+        assert sorted(data[s]) == sorted(CASES)
+        for case, keys in KEYS.items():
+            for k in keys:
+                assert isinstance(data[s][case][k], float), (s, case, k)
+        for case in CASES:
+            with open(tmp_path / s / f"{case}.csv", newline="") as fh:
+                rows = list(csv.reader(fh))
+            assert rows[0][:5] == ["t", "distance", "height", "speed", "theta"]
+            t = [float(r[0]) for r in rows[1:]]
+            assert max(b - a for a, b in zip(t, t[1:], strict=False)) <= 0.01 + 1e-9
+        for fig in ("takeoff_trajectory", "takeoff_height", "takeoff_speed", "takeoff_pitch",
+                    "takeoff_alpha", "landing", "vibration"):
+            png = (tmp_path / s / f"{fig}.png").read_bytes()
+            assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    assert data["energies2023"]["sim1"]["table1_max_distance_error"] < 0.01
+    print_table(summary)
+    out = capsys.readouterr().out
+    assert "sim1" in out and "Table 1" in out and "energies2023" in out
+
+
+def test_reproduce_paper_requires_out():
+    r = run("-m", "evaluation.reproduce_paper")
+    assert r.returncode == 2
+    assert "--out" in r.stderr
+
+
+def test_benchmark_json(tmp_path):
+    out = tmp_path / "bench.json"
+    r = run("-m", "evaluation.benchmark", "--num-envs", "2,8", "--json", str(out))
+    assert r.returncode == 0, r.stderr
+    data = json.loads(out.read_text())
+    assert [p["num_envs"] for p in data["physics"]] == [2, 8]
+    for p in data["physics"]:
+        assert p["substeps_per_s"] > 0 and p["sim_s_per_s"] == pytest.approx(
+            p["substeps_per_s"] * 0.002)
+        assert p["captured_fraction"] > 0.5  # the timed window includes captures
+    assert data["reference"]["sim_s_per_s"] > 0
+    assert "x the reference" in r.stdout
+
+
+@pytest.mark.parametrize("bad", ["0,4", "a,b", ""])
+def test_benchmark_rejects_bad_sizes(bad):
+    r = run("-m", "evaluation.benchmark", "--num-envs", bad)
+    assert r.returncode == 2
+    assert "--num-envs" in r.stderr
+
+
+def test_physics_core_does_not_import_rl_libraries():
+    code = ("import sys, envs.physics, evaluation.paper_cases; "
+            "bad = [m for m in ('gymnasium', 'stable_baselines3', 'torch') if m in sys.modules]; "
+            "print(bad); sys.exit(1 if bad else 0)")
+    r = run("-c", code)
+    assert r.returncode == 0, r.stdout + r.stderr
