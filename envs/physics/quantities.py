@@ -31,24 +31,23 @@ def uav_matrix(y: np.ndarray) -> tuple[Any, ...]:
     return quat_to_matrix(_rows(y, slice(16, 20)))
 
 
+def _origin(y: np.ndarray, rows: slice, quat: slice, com_offset: Any, r: Any) -> Vec:
+    """A body's frame origin from its centre-of-mass rows and its CoM offset."""
+    x = _rows(y, rows)
+    if not any(c != 0.0 for c in com_offset):
+        return x
+    off = rotate(quat_to_matrix(_rows(y, quat)) if r is None else r, com_offset)
+    return (x[0] - off[0], x[1] - off[1], x[2] - off[2])
+
+
 def cart_origin_f(y: np.ndarray, model: PhysicsModel, r_s: Any = None) -> Vec:
     """Position of the cart origin ``O_s`` (geometric centre) in ``f``."""
-    x = _rows(y, slice(0, 3))
-    if not model.cart_offset:
-        return x
-    r_s = cart_matrix(y) if r_s is None else r_s
-    off = rotate(r_s, model.r_gs)
-    return (x[0] - off[0], x[1] - off[1], x[2] - off[2])
+    return _origin(y, slice(0, 3), slice(3, 7), model.r_gs, r_s)
 
 
 def uav_reference_f(y: np.ndarray, model: PhysicsModel, r_b: Any = None) -> Vec:
     """Position of the UAV's reference point (``b`` origin, 25 % MAC) in ``f``."""
-    x = _rows(y, slice(13, 16))
-    if not model.uav_offset:
-        return x
-    r_b = uav_matrix(y) if r_b is None else r_b
-    off = rotate(r_b, model.r_gb)
-    return (x[0] - off[0], x[1] - off[1], x[2] - off[2])
+    return _origin(y, slice(13, 16), slice(16, 20), model.r_gb, r_b)
 
 
 def box_points_m(y: np.ndarray, model: PhysicsModel) -> Vec:
