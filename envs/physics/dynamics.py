@@ -366,6 +366,47 @@ def capture(model: PhysicsModel, x_s: Any, v_s: Any, r_s: Any, w_s_f: Any, x_b: 
     return force, cross(arm_p, force), arm_a, rot
 
 
+def uav_loads(model: PhysicsModel, t: Any, x_b: Any, v_b: Any, w_b: Any, r_b: Any,
+              wind: Any, extra_f: Any) -> tuple[Any, Any]:
+    """Gravity, aerodynamics, thrust and an external force on the UAV.
+
+    Returns the force (``f`` frame) and the moment about the centre of mass (``b`` frame).
+    """
+    if model.uav_offset:
+        arm_ref = rotate(r_b, tuple(-c for c in model.r_gb))  # b origin from CoM, f
+        v_ref = tuple(a + b for a, b in zip(v_b, cross(rotate(r_b, w_b), arm_ref), strict=True))
+        height = -(x_b[2] + arm_ref[2])
+    else:
+        v_ref, height = v_b, -x_b[2]
+    v_air = v_ref if wind is None else (v_ref[0] - wind[0], v_ref[1] - wind[1], v_ref[2] - wind[2])
+    f_aero, m_b = aerodynamics(model, rotate_t(r_b, v_air), w_b, air_density(model, height))
+    if model.has_thrust:
+        thrust = model.thrust0 + model.thrust_rate * t if model.has_thrust_rate else model.thrust0
+        f_aero = (f_aero[0] + thrust, f_aero[1], f_aero[2])
+    if model.uav_offset:
+        m_b = tuple(a + b for a, b in zip(
+            m_b, cross(tuple(-c for c in model.r_gb), f_aero), strict=True))
+    fb = rotate(r_b, f_aero)
+    f_b = (fb[0], fb[1], fb[2] + model.m_b * model.g)
+    if extra_f is not None:
+        f_b = (f_b[0] + extra_f[0], f_b[1] + extra_f[1], f_b[2] + extra_f[2])
+    return f_b, m_b
+
+
+def uav_derivative(t: Any, y: np.ndarray, model: PhysicsModel, wind: Any,
+                   out: np.ndarray) -> np.ndarray:
+    """``dy/dt`` of a free UAV alone, ``y`` the UAV rows ``(13, N)`` (same forces as above)."""
+    x_b, q_b = (y[0], y[1], y[2]), (y[3], y[4], y[5], y[6])
+    v_b, w_b = (y[7], y[8], y[9]), (y[10], y[11], y[12])
+    r_b = quat_to_matrix(q_b)
+    f_b, m_b = uav_loads(model, t, x_b, v_b, w_b, r_b, wind, None)
+    out[0:3] = y[7:10]
+    for i, r in enumerate((*quat_rate(q_b, w_b), *(f * model.inv_m_b for f in f_b),
+                           *euler_rates(model.I_b, model.Iinv_b, w_b, m_b))):
+        out[3 + i] = r
+    return out
+
+
 def euler_rates(inertia: tuple[Any, ...], inverse: tuple[Any, ...], w: Any, moment: Any) -> Any:
     """Euler's equations ``dw/dt = I^-1 (M - w x I w)`` in the body frame.
 
@@ -407,26 +448,8 @@ def derivative(t: Any, y: np.ndarray, model: PhysicsModel, inputs: Inputs, modes
     f_s = (f_s[0] + drag_s * va_s[0], f_s[1] + drag_s * va_s[1],
            f_s[2] + drag_s * va_s[2] + model.m_s * model.g)
 
-    # ---- UAV forces (body axes for aero and thrust) -----------------------------------------
-    if model.uav_offset:
-        arm_ref = rotate(r_b, tuple(-c for c in model.r_gb))  # b origin from CoM, f
-        v_ref = tuple(a + b for a, b in zip(v_b, cross(rotate(r_b, w_b), arm_ref), strict=True))
-        height = -(x_b[2] + arm_ref[2])
-    else:
-        v_ref, height = v_b, -x_b[2]
-    v_air = v_ref if wind is None else (v_ref[0] - wind[0], v_ref[1] - wind[1], v_ref[2] - wind[2])
-    f_aero, m_b = aerodynamics(model, rotate_t(r_b, v_air), w_b, air_density(model, height))
-    if model.has_thrust:
-        thrust = model.thrust0 + model.thrust_rate * t if model.has_thrust_rate else model.thrust0
-        f_aero = (f_aero[0] + thrust, f_aero[1], f_aero[2])
-    if model.uav_offset:
-        m_b = tuple(a + b for a, b in zip(
-            m_b, cross(tuple(-c for c in model.r_gb), f_aero), strict=True))
-    fb = rotate(r_b, f_aero)
-    f_b = (fb[0], fb[1], fb[2] + model.m_b * model.g)
-    if inputs.uav_force_f is not None:
-        e = inputs.uav_force_f
-        f_b = (f_b[0] + e[0], f_b[1] + e[1], f_b[2] + e[2])
+    # ---- UAV forces ----------------------------------------------------------------------
+    f_b, m_b = uav_loads(model, t, x_b, v_b, w_b, r_b, wind, inputs.uav_force_f)
 
     # ---- capture spring-damper ------------------------------------------------------------
     if modes.any_captured:

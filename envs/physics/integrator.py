@@ -19,11 +19,11 @@ RHS = Callable[[Any, np.ndarray, np.ndarray, Aux | None], np.ndarray]
 
 
 class RK4:
-    """Classical fourth-order Runge-Kutta for ``(26, N)`` states."""
+    """Classical fourth-order Runge-Kutta for ``(rows, N)`` states (default the full 26)."""
 
-    def __init__(self, num_copies: int):
+    def __init__(self, num_copies: int, rows: int = NX):
         self.num_copies = num_copies
-        shape = (NX, num_copies)
+        shape = (rows, num_copies)
         self.k1 = np.empty(shape)
         self.k2 = np.empty(shape)
         self.k3 = np.empty(shape)

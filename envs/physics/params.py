@@ -185,7 +185,7 @@ BATCHABLE: tuple[str, ...] = tuple(
 )
 
 
-def _check_value(path: str, value: Any, meta: Mapping[str, Any]) -> Any:
+def check_value(path: str, value: Any, meta: Mapping[str, Any]) -> Any:
     """Validate one value against its field's rule and return it in canonical form."""
     rule, unit = meta["rule"], meta["unit"]
     if rule in ("vec3", "inertia", "boxes"):
@@ -321,7 +321,7 @@ class LauncherParams:
             names = {f.name: f for f in fields(GROUPS[group])}
             if name not in names:
                 raise _unknown(f"{group}.", name, list(names))
-            checked = _check_value(path, value, names[name].metadata)
+            checked = check_value(path, value, names[name].metadata)
             if isinstance(checked, np.ndarray):
                 raise ParameterError(
                     f"{path} = array is not allowed here: per-copy values go through "
@@ -448,7 +448,7 @@ def load_params(name_or_path: str | Path = "gabriel", overrides: Mapping[str, An
                 )
             if not str(entry["source"]).strip():
                 raise ParameterError(f"{path}: source must be given (P1, P2, or 'assumed: why')")
-            values[f.name] = _check_value(path, entry["value"], f.metadata)
+            values[f.name] = check_value(path, entry["value"], f.metadata)
             sources[path] = str(entry["source"])
         if missing:
             raise ParameterError(f"parameter set {raw['name']!r} lacks {missing}")
@@ -520,7 +520,7 @@ class BatchParams:
                     )
                 group, _, name = path.partition(".")
                 meta = {f.name: f for f in fields(GROUPS[group])}[name].metadata
-                values[path] = np.array(_check_value(path, arr, meta), dtype=float)
+                values[path] = np.array(check_value(path, arr, meta), dtype=float)
             else:
                 scalar_overrides[path] = value
         if scalar_overrides:

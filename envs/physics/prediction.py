@@ -1,29 +1,36 @@
 """Where and when a free UAV would come down on the platform plane of a resting cart.
 
 The UAV flies uncontrolled, so its flight up to first contact does not depend on the cart:
-a UAV-only run of the same model (contact detection off) gives the exact instant at which
+a UAV-only run of the same forces (``dynamics.uav_derivative``) gives the instant at which
 its contact point P reaches the platform plane of a level cart resting at its equilibrium
 gap, and where along the track that happens. The papers' landing (the cart waits beneath
-the calm-air touchdown point) and the oracle baseline both start from this prediction.
+the calm-air touchdown point), the scenario screening and the oracle baseline start from
+this prediction. With the simulator's step it reproduces the full model's flight to
+rounding; a coarser ``dt_s`` serves screening.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from . import quantities as qty
-from .equilibrium import equilibrium_gap_m, rest_state
+from ._alloc import tune_malloc
+from .dynamics import uav_derivative
+from .equilibrium import equilibrium_gap_m
+from .integrator import RK4
+from .model import PhysicsModel
 from .params import BatchParams, LauncherParams
-from .simulator import LauncherSim
-from .state import Phase
+
+Wind = np.ndarray | Callable[[np.ndarray], np.ndarray] | None
 
 
 @dataclass
 class TouchdownPrediction:
-    """Per copy: time, along-track and lateral position and velocity of P at the plane."""
+    """Per copy: time, along-track and lateral position of P and the UAV's velocity there."""
 
     time_s: np.ndarray
     x_m: np.ndarray
@@ -32,58 +39,84 @@ class TouchdownPrediction:
     reached: np.ndarray  #: False where P stayed above the plane until ``t_max_s``
 
 
-def predict_touchdown(params: LauncherParams | BatchParams, uav_rows: np.ndarray,
-                      wind_f: Any = None, t_max_s: float = 30.0) -> TouchdownPrediction:
+def platform_altitude_m(model: PhysicsModel) -> np.ndarray:
+    """Height of the platform plane above the rails for a level cart at rest, unloaded."""
+    return equilibrium_gap_m(model, False) + model.box_z - model.platform_z
+
+
+def predict_touchdown(params: LauncherParams | BatchParams | PhysicsModel,
+                      uav_rows: np.ndarray, wind_f: Wind = None, t_max_s: float = 30.0,
+                      dt_s: float | None = None, x_max_m: Any = np.inf) -> TouchdownPrediction:
     """Fly the UAV rows ``(13, N)`` alone and locate P's crossing of the platform plane.
 
-    ``wind_f``: a constant wind ``(3,)``/``(3, N)``, or a callable ``wind_f(t) -> (3, N)``
-    evaluated at each physics step (gusts). The plane is that of a level cart resting at
-    its unloaded equilibrium gap.
+    ``wind_f``: a constant wind ``(3,)``/``(3, N)``, or ``wind_f(t) -> (3, N)`` evaluated at
+    the start of each step for all copies. ``dt_s``: the step (default: the parameter
+    set's physics step). ``x_max_m``: copies whose P passes this along-track position
+    (scalar or per copy) stop as not reached. Finished copies leave the batch, so a few
+    long flights do not keep the whole batch running.
     """
-    uav_rows = np.asarray(uav_rows, dtype=float)
-    if uav_rows.ndim == 1:
-        uav_rows = uav_rows[:, None]
-    n = uav_rows.shape[1]
-    bp = params if isinstance(params, BatchParams) else params.batch(n)
-    sim = LauncherSim(bp, contact=False)
-    y = rest_state(sim.model, 0.0, loaded=False)
-    y[13:] = uav_rows
-    sim.set_state(y, Phase.FREE)
-    gap = equilibrium_gap_m(sim.model, False)
-    plane_alt = gap + sim.model.box_z - sim.model.platform_z  # above the rails
-    out_t = np.full(n, np.nan)
-    out_x = np.full(n, np.nan)
-    out_y = np.full(n, np.nan)
+    tune_malloc()
+    y = np.array(uav_rows, dtype=float)
+    if y.ndim == 1:
+        y = y[:, None]
+    n = y.shape[1]
+    if isinstance(params, PhysicsModel):
+        model = params
+    else:
+        model = PhysicsModel(params if isinstance(params, BatchParams) else params.batch(n))
+    dt = float(model.params.base.numerics.dt_s if dt_s is None else dt_s)
+    plane = np.broadcast_to(platform_altitude_m(model), (n,))
+    x_max = np.broadcast_to(np.asarray(x_max_m, dtype=float), (n,))
+    out_t, out_x, out_y = (np.full(n, np.nan) for _ in range(3))
     out_v = np.full((3, n), np.nan)
+    reached = np.zeros(n, dtype=bool)
+    active = np.arange(n)  # copies still flying, in batch order
+    sub, plane_a, xmax_a = model, plane, x_max
+    rk = RK4(n, rows=13)
+    t = 0.0
 
     def p_alt(state: np.ndarray) -> tuple[Any, Any, Any]:
-        r_b = qty.uav_matrix(state)
-        arm = [r_b[3 * i] * sim.model.contact_rel[0] + r_b[3 * i + 1] * sim.model.contact_rel[1]
-               + r_b[3 * i + 2] * sim.model.contact_rel[2] for i in range(3)]
-        return state[13] + arm[0], state[14] + arm[1], -(state[15] + arm[2]) - plane_alt
+        r_b = qty.quat_to_matrix(tuple(state[3:7]))
+        c = sub.contact_rel
+        arm = [r_b[3 * i] * c[0] + r_b[3 * i + 1] * c[1] + r_b[3 * i + 2] * c[2] for i in range(3)]
+        return state[0] + arm[0], state[1] + arm[1], -(state[2] + arm[2]) - plane_a
 
-    prev = p_alt(sim.state)
-    prev_v = sim.state[20:23].copy()
-    done = prev[2] <= 0.0
-    out_t[done], out_x[done], out_y[done] = 0.0, prev[0][done], prev[1][done]
-    out_v[:, done] = prev_v[:, done]
-    steps = int(np.ceil(t_max_s / sim.dt))
-    for _ in range(steps):
-        if done.all():
+    prev = p_alt(y)
+    y_next = np.empty_like(y)
+    for _ in range(int(np.ceil(t_max_s / dt)) + 1):
+        done_now = prev[2] <= 0.0
+        gone = ~done_now & (prev[0] > xmax_a)
+        finish = done_now | gone
+        if finish.any():
+            keep = ~finish
+            active, y, plane_a, xmax_a = active[keep], y[:, keep], plane_a[keep], xmax_a[keep]
+            prev = tuple(c[keep] for c in prev)
+            if active.size == 0:
+                break
+            sub = model.take(active)
+            rk = RK4(active.size, rows=13)
+            y_next = np.empty_like(y)
+        if t >= t_max_s:
             break
-        wind = wind_f(sim.t) if callable(wind_f) else wind_f
-        sim.step(0.0, wind)
-        cur = p_alt(sim.state)
-        hit = ~done & (cur[2] <= 0.0)
+        wind = wind_f(np.full(n, t)) if callable(wind_f) else wind_f
+        if wind is not None:
+            wind = np.broadcast_to(np.asarray(wind, dtype=float).reshape(3, -1), (3, n))[:, active]
+        rk.step(lambda tt, yy, o, _a, w=wind, m=sub: uav_derivative(tt, yy, m, w, o),
+                t, y, dt, y_next)
+        q = y_next[3:7]
+        q /= np.sqrt(np.sum(q * q, axis=0))
+        cur = p_alt(y_next)
+        hit = cur[2] <= 0.0
         if hit.any():
             g0, g1 = prev[2][hit], cur[2][hit]
-            f = g0 / (g0 - g1)
-            out_t[hit] = sim.t[hit] - sim.dt + f * sim.dt
-            out_x[hit] = prev[0][hit] + f * (cur[0][hit] - prev[0][hit])
-            out_y[hit] = prev[1][hit] + f * (cur[1][hit] - prev[1][hit])
-            v1 = sim.state[20:23]
-            out_v[:, hit] = prev_v[:, hit] + f * (v1[:, hit] - prev_v[:, hit])
-            done |= hit
+            f = np.where(g0 > 0.0, g0 / np.where(g0 > 0.0, g0 - g1, 1.0), 0.0)
+            i = active[hit]
+            out_t[i] = t + f * dt
+            out_x[i] = prev[0][hit] + f * (cur[0][hit] - prev[0][hit])
+            out_y[i] = prev[1][hit] + f * (cur[1][hit] - prev[1][hit])
+            out_v[:, i] = y[7:10, hit] + f * (y_next[7:10, hit] - y[7:10, hit])
+            reached[i] = True
         prev = cur
-        prev_v = sim.state[20:23].copy()
-    return TouchdownPrediction(out_t, out_x, out_y, out_v, done)
+        y, y_next = y_next, y
+        t += dt
+    return TouchdownPrediction(out_t, out_x, out_y, out_v, reached)

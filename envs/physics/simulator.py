@@ -22,7 +22,7 @@ same alone or in any batch (bit for bit). A non-finite state raises
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -33,7 +33,15 @@ from .dynamics import Aux, Inputs, Modes, derivative
 from .equilibrium import mount_uav
 from .integrator import RK4
 from .model import PhysicsModel
-from .params import BatchParams, LauncherParams, ParameterError, load_params
+from .params import (
+    BATCHABLE,
+    GROUPS,
+    BatchParams,
+    LauncherParams,
+    ParameterError,
+    check_value,
+    load_params,
+)
 from .state import NX, Phase
 
 
@@ -66,6 +74,8 @@ class EventLog:
     box_contact_time_s: np.ndarray = field(init=False)
     peak_reaction_force_N: np.ndarray = field(init=False)
     min_support_gap_m: np.ndarray = field(init=False)
+    #: peak capture force within the last ``LauncherSim.step`` call (all its substeps)
+    step_peak_reaction_force_N: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
         self.clear(np.arange(self.n))
@@ -85,6 +95,8 @@ class EventLog:
         if not hasattr(self, "peak_reaction_force_N"):
             self.peak_reaction_force_N = np.zeros(self.n)
             self.min_support_gap_m = np.full(self.n, np.inf)
+            self.step_peak_reaction_force_N = np.zeros(self.n)
+        self.step_peak_reaction_force_N[idx] = 0.0
         self.peak_reaction_force_N[idx] = 0.0
         self.min_support_gap_m[idx] = np.inf
 
@@ -198,6 +210,31 @@ class LauncherSim:
         self._clearance[idx] = np.where(self.armed[idx], qty.platform_clearance_m(y, sub), np.inf)
         self.events.clear(idx)
 
+    def set_params(self, idx: Any, overrides: dict[str, Any]) -> None:
+        """Change per-copy parameters of copies ``idx`` (e.g. a new episode's UAV thrust).
+
+        ``overrides``: ``{"group.field": value or (len(idx),) array}`` for scalar fields
+        (:data:`~envs.physics.params.BATCHABLE`), validated like any parameter. Call it before
+        :meth:`set_state` for those copies: derived quantities (the attached body's inertia,
+        ...) are recomputed.
+        """
+        idx = np.atleast_1d(np.asarray(idx))
+        bp = self.model.params
+        values = dict(bp.values)
+        for path, value in overrides.items():
+            if path not in BATCHABLE:
+                group, _, name = path.partition(".")
+                raise ParameterError(
+                    f"{path!r} is not allowed as a per-copy parameter: choose from {BATCHABLE}"
+                    if path not in values else f"{path} is shared by all copies (not per copy)")
+            current = np.array(np.broadcast_to(np.asarray(values[path], dtype=float),
+                                               (self.n,)), dtype=float)
+            current[idx] = value
+            group, _, name = path.partition(".")
+            meta = {f.name: f for f in fields(GROUPS[group])}[name].metadata
+            values[path] = np.asarray(check_value(path, current, meta), dtype=float)
+        self.model = PhysicsModel(BatchParams(bp.base, self.n, values))
+
     def _cool(self, idx: np.ndarray, y: np.ndarray, sub: PhysicsModel) -> None:
         gap, lat = qty.box_gaps_and_lateral_m(y, sub)
         r = qty.cart_attitude_in_track(y, sub)
@@ -222,6 +259,7 @@ class LauncherSim:
             None if uav_force_f is None else np.ascontiguousarray(np.broadcast_to(
                 np.asarray(uav_force_f, dtype=float).reshape(3, -1), (3, n))),
         )
+        self.events.step_peak_reaction_force_N[:] = 0.0
         for _ in range(int(substeps)):
             self._substep(u)
         if self._lagging:
@@ -344,6 +382,7 @@ class LauncherSim:
             f = aux.reaction_f
             mag = np.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
             np.maximum(ev.peak_reaction_force_N, mag, out=ev.peak_reaction_force_N)
+            np.maximum(ev.step_peak_reaction_force_N, mag, out=ev.step_peak_reaction_force_N)
 
 
 def _crossing(g0: np.ndarray, g1: np.ndarray) -> np.ndarray:

@@ -1,0 +1,56 @@
+# MagLaunch/Landing-v0 task settings (tasks.md section 1). Every weight is documented in
+# envs/landing.py (LandingEnv's docstring); environment kwargs `config={...}` override keys.
+physics: gabriel              # parameter set of envs.physics
+physics_dt_s: 0.002           # RK4 step
+control_period_s: 0.02        # 50 Hz: 10 physics steps per action
+time_limit_s: 20.0            # truncation
+success_speed_mps: 0.2        # captured and the cart below this speed: the episode ends (success unless a failure occurred)
+box_contact_ends: before_capture  # a box touching the rails ends the episode before capture; after capture it is recorded (failure) and the landing runs on ("always": it ends then too)
+
+track:
+  length_m: 250.0
+  cart_start_m: 20.0          # the cart starts at rest this far from the track's beginning
+  start_margin_m: 10.0        # usable track for touchdown points: beginning + margin ...
+  end_margin_m: 40.0          # ... to end - margin (room to brake from 30 m/s)
+  lateral_limit_m: 0.15       # ... and within this of the track axis (the platform is 0.37 m wide)
+
+control:
+  action_mode: speed          # speed: command mapped to speed_range_mps, PI loop; force: direct
+  speed_range_mps: [-5.0, 35.0]
+  kp_Nspm: 40.0               # PI speed loop, run at the control rate
+  ki_Npm: 20.0
+  force_limit_N: 60.0         # clip of the motor command (<= the motor's force limit)
+
+reward:
+  align_position: 1.0         # per second: -w |along-track offset of P| / 30 m, weighted by closeness
+  align_speed: 1.0            # per second: -w |along-track speed difference| / 10 m/s, same weighting
+  align_height_m: 2.0         # closeness weight h_ref / (h_ref + height of P above the platform)
+  force: 0.5                  # per second after touchdown: -w (peak capture force in the step) / 1000 N
+  peak_force: 10.0            # -w (rise of the episode's peak capture force) / 1000 N: sums to -w peak / 1000 N
+  effort: 0.05                # per second: -w (motor force / limit)^2
+  time: 0.0                   # per second: -w
+  success: 10.0               # once, at success
+  failure: 10.0               # once, at failure
+
+observation:
+  clip: 20.0                  # observations are clipped to [-clip, clip] (the Box bounds)
+  noise_std:                  # Gaussian sensor noise in physical units, where a scenario turns it on
+    rel_x_m: 0.1
+    rel_y_m: 0.02
+    rel_z_m: 0.05
+    rel_vx_mps: 0.2
+    rel_vy_mps: 0.05
+    rel_vz_mps: 0.1
+    uav_pitch_rad: 0.005
+    uav_pitch_rate_radps: 0.02
+    airspeed_mps: 0.3
+    alpha_rad: 0.01
+    cart_speed_mps: 0.05
+    cart_pitch_rad: 0.0005
+    min_gap_m: 0.0001
+    contact: 0.0
+    track_left_m: 0.1
+
+scenario_pool:                # the training distribution ("default") as a fixed screened pool
+  seed: 2026
+  size: 2048

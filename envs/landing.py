@@ -1,0 +1,571 @@
+"""MagLaunch/Landing-v0: meet an approaching, uncontrolled UAV on the cart and stop.
+
+One batched implementation (:class:`LandingTask`) behind three faces: :class:`LandingEnv`
+(``gymnasium.Env``), :class:`LandingVecEnv` (``gymnasium.vector.VectorEnv``) and the SB3
+``VecEnv`` of :mod:`envs.sb3`.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from gymnasium import spaces
+
+from envs import rng as rngs
+from envs.config import CONFIGS, ConfigError, as_dict, build, field_range, merge, read_yaml
+from envs.faces import BatchVectorEnv, SingleEnv, check_actions
+from envs.physics import LauncherSim, Phase, load_params, rest_state, uav_flight_state
+from envs.physics import quantities as qty
+from envs.physics.frames import quat_to_matrix
+from envs.scenarios import ScenarioSet, Track, resolve
+from envs.wind import DrydenBatch
+
+OBS_NAMES = ("rel_x_m", "rel_y_m", "rel_z_m", "rel_vx_mps", "rel_vy_mps", "rel_vz_mps",
+             "uav_pitch_rad", "uav_pitch_rate_radps", "airspeed_mps", "alpha_rad",
+             "cart_speed_mps", "cart_pitch_rad", "min_gap_m", "contact", "track_left_m")
+#: observation = (raw - OFFSET) / SCALE, component by component
+OBS_OFFSET = np.array([0, 0, 0, 0, 0, 0, 0, 0, 21.0, 0, 0, 0, 0.006, 0, 0])
+OBS_SCALE = np.array([30.0, 0.1, 10.0, 10.0, 1.0, 5.0, 0.1, 1.0, 5.0, 0.1, 20.0, 0.005,
+                      0.003, 1.0, 250.0])
+REWARD_TERMS = ("align_position", "align_speed", "force", "peak_force", "effort", "time",
+                "success", "failure")
+FAILURES = ("missed_platform", "hit_track", "box_contact", "track_end", "structural_limit")
+METRICS = ("success", "failure_reason", "captured", "peak_reaction_force_N",
+           "touchdown_rel_speed_mps", "touchdown_rel_speed_along_mps", "touchdown_sink_rate_mps",
+           "touchdown_offset_m", "min_support_gap_mm", "max_cart_pitch_rad", "track_used_m",
+           "motor_energy_J", "time_to_capture_s", "return", "episode_length_s", "scenario")
+
+
+@dataclass(frozen=True)
+class ControlConfig:
+    """Action mapping and the inner speed loop."""
+
+    action_mode: Literal["speed", "force"] = "speed"
+    speed_range_mps: tuple[float, float] = field_range(-60.0, 60.0, default=(-5.0, 35.0))
+    kp_Nspm: float = field_range(0.0, 1e4, default=40.0)
+    ki_Npm: float = field_range(0.0, 1e4, default=20.0)
+    force_limit_N: float = field_range(1.0, 1e4, default=60.0)
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Weights of the reward terms (documented in :class:`LandingEnv`)."""
+
+    align_position: float = field_range(0.0, 1e3, default=1.0)
+    align_speed: float = field_range(0.0, 1e3, default=1.0)
+    align_height_m: float = field_range(0.01, 1e3, default=2.0)
+    force: float = field_range(0.0, 1e3, default=0.5)
+    peak_force: float = field_range(0.0, 1e3, default=10.0)
+    effort: float = field_range(0.0, 1e3, default=0.05)
+    time: float = field_range(0.0, 1e3, default=0.0)
+    success: float = field_range(0.0, 1e4, default=10.0)
+    failure: float = field_range(0.0, 1e4, default=10.0)
+
+
+@dataclass(frozen=True)
+class ObservationConfig:
+    """Observation clipping and sensor noise."""
+
+    clip: float = field_range(1.0, 1e6, default=20.0)
+    noise_std: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        bad = [k for k in self.noise_std if k not in OBS_NAMES]
+        if bad:
+            raise ConfigError(f"unknown config key observation.noise_std.{bad[0]!r}: allowed "
+                              f"keys are {list(OBS_NAMES)}")
+        neg = [k for k, v in self.noise_std.items() if v < 0]
+        if neg:
+            raise ConfigError(f"observation.noise_std.{neg[0]} = {self.noise_std[neg[0]]} is not "
+                              "allowed: must be >= 0")
+
+
+@dataclass(frozen=True)
+class PoolConfig:
+    """The training distribution as a screened pool of draws."""
+
+    seed: int = field_range(0, 2**62, default=2026)
+    size: int = field_range(1, 10**6, default=2048)
+
+
+@dataclass(frozen=True)
+class LandingConfig:
+    """Everything the landing task needs besides the scenario."""
+
+    physics: str = "gabriel"
+    physics_dt_s: float = field_range(1e-5, 0.1, default=0.002)
+    control_period_s: float = field_range(1e-4, 1.0, default=0.02)
+    time_limit_s: float = field_range(0.1, 600.0, default=20.0)
+    success_speed_mps: float = field_range(0.0, 10.0, default=0.2)
+    box_contact_ends: Literal["before_capture", "always"] = "before_capture"
+    track: Track = field(default_factory=Track)
+    control: ControlConfig = field(default_factory=ControlConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    observation: ObservationConfig = field(default_factory=ObservationConfig)
+    scenario_pool: PoolConfig = field(default_factory=PoolConfig)
+
+
+def load_config(cls: type, name: str, config: str | Path | dict[str, Any] | None) -> Any:
+    """The task config: ``configs/tasks/<name>.yaml`` with ``config`` merged over it.
+
+    ``config``: ``None``, a path to another YAML file (merged over the default), or a
+    mapping of overrides. Unknown keys fail.
+    """
+    data = read_yaml(CONFIGS / "tasks" / f"{name}.yaml")
+    if config is not None:
+        over = read_yaml(config) if isinstance(config, str | Path) else config
+        if not isinstance(over, dict):
+            raise ConfigError(f"config = {config!r} is not allowed: a mapping or a YAML path")
+        data = merge(data, over)
+    return build(cls, data, "")
+
+
+class LandingTask:
+    """N landing episodes stepped as arrays (the shared implementation of every face)."""
+
+    def __init__(self, num_envs: int = 1, scenario: str = "default",
+                 config: str | Path | dict[str, Any] | None = None,
+                 action_mode: str | None = None, render_mode: str | None = None):
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer) or \
+                num_envs < 1:
+            raise ValueError(f"num_envs = {num_envs!r} is not allowed: must be an int >= 1")
+        if action_mode is not None:
+            config = merge(_as_mapping(config), {"control": {"action_mode": action_mode}})
+        cfg = load_config(LandingConfig, "landing", config)
+        if render_mode is not None:
+            raise ValueError(f"render_mode = {render_mode!r} is not allowed: rendering comes with "
+                             "issue 5; use None")
+        self.cfg = cfg
+        self.num_envs = n = int(num_envs)
+        self.render_mode = render_mode
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            params = load_params(cfg.physics, {"numerics.dt_s": cfg.physics_dt_s,
+                                               "numerics.control_period_s": cfg.control_period_s})
+        if cfg.control.force_limit_N > params.motor.force_limit_N:
+            raise ConfigError(f"control.force_limit_N = {cfg.control.force_limit_N} is not "
+                              f"allowed: must be <= motor.force_limit_N = "
+                              f"{params.motor.force_limit_N}")
+        self.params = params
+        self.dt = cfg.control_period_s
+        self.scenarios: ScenarioSet = resolve(scenario, params, cfg.track, cfg.scenario_pool.seed,
+                                              cfg.scenario_pool.size)
+        self.sim = LauncherSim(params, n)
+        self.substeps = params.substeps
+        self.dryden = DrydenBatch(n)
+        self.noise = rngs.Streams(n)
+        self.keys = np.zeros(n, dtype=np.uint64)
+        self._keys_set = np.zeros(n, dtype=bool)
+        self.scenario_idx = np.zeros(n, dtype=int)
+        self.integral = np.zeros(n)
+        self.steps = np.zeros(n, dtype=int)
+        self.delay = np.zeros(n, dtype=int)
+        self.noisy = np.zeros(n, dtype=bool)
+        max_delay = int(self.scenarios.delay_steps.max(initial=0))
+        self._obs_hist = np.zeros((max_delay + 1, n, len(OBS_NAMES)))
+        self._hist_pos = 0
+        noise = np.array([cfg.observation.noise_std.get(k, 0.0) for k in OBS_NAMES])
+        self._noise_scaled = noise / OBS_SCALE
+        # episode accumulators
+        self.ret = np.zeros(n)
+        self.max_cart_pitch = np.zeros(n)
+        self.max_track = np.zeros(n)
+        self.energy = np.zeros(n)
+        self.prev_peak = np.zeros(n)
+        self.failure = np.full(n, -1, dtype=int)
+        self.succeeded = np.zeros(n, dtype=bool)
+        self.last_force = np.zeros(n)
+        self.last_reward_terms: dict[str, np.ndarray] = {}
+        clip = cfg.observation.clip
+        self.single_observation_space = spaces.Box(-clip, clip, (len(OBS_NAMES),), np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.metadata = {"render_modes": [], "render_fps": round(1.0 / self.dt)}
+
+    # ---- resets ---------------------------------------------------------------------------
+    def keys_unset(self, idx: Any) -> bool:
+        """Whether any of these copies never received a seed."""
+        return bool(np.any(~self._keys_set[idx]))
+
+    def reset(self, idx: np.ndarray, seeds: list[int | None] | None,
+              options: dict[str, Any] | None) -> np.ndarray:
+        """Start new episodes in copies ``idx``; returns their first observations."""
+        idx = np.asarray(idx, dtype=int)
+        k = idx.size
+        if seeds is not None:
+            for j, s in zip(idx, seeds, strict=True):
+                if s is not None:
+                    self.keys[j] = rngs.key_from_seed(s)
+                    self._keys_set[j] = True
+                elif self._keys_set[j]:
+                    self.keys[j] = rngs.derive(self.keys[j:j + 1], 1)[0]
+        else:
+            self.keys[idx] = rngs.derive(self.keys[idx], 1)
+        keys = self.keys[idx]
+        sc = self.scenarios
+        pick = _option(options, "scenario_index", k)
+        if pick is None:
+            u = rngs.uniform(rngs.derive(keys, 2), np.zeros(k, dtype=np.uint64), 1)[0]
+            pick = np.minimum((u * len(sc)).astype(int), len(sc) - 1)
+        elif np.any((pick < 0) | (pick >= len(sc))):
+            raise ValueError(f"options['scenario_index'] = {pick} is not allowed: must lie in "
+                             f"[0, {len(sc) - 1}] for scenario set {sc.spec!r}")
+        self.scenario_idx[idx] = pick
+        u = {f: v[pick] for f, v in sc.uav.items()}
+        cd0 = np.where(np.isnan(sc.drag_coefficient_0[pick]), self.params.aero.drag_coefficient_0,
+                       sc.drag_coefficient_0[pick])
+        sim = self.sim
+        sim.set_params(idx, {"uav.thrust_N": u["thrust_N"], "aero.drag_coefficient_0": cd0})
+        sub = sim.model.take(idx)
+        y = rest_state(sub, 0.0, loaded=False)
+        wind = sc.wind_mps[:, pick]
+        y[13:] = uav_flight_state(u["altitude_m"], u["airspeed_mps"], u["flight_path_rad"],
+                                  u["pitch_rad"], u["ahead_m"], u["lateral_m"],
+                                  u["heading_rad"], wind)
+        sim.set_state(y, Phase.FREE, idx)
+        self.dryden.reset(idx, rngs.derive(keys, 3), sc.w20_mps[pick], u["altitude_m"],
+                          u["airspeed_mps"])
+        self.noise.seed(idx, rngs.derive(keys, 4))
+        self.noisy[idx] = sc.noise[pick]
+        self.delay[idx] = sc.delay_steps[pick]
+        for name in ("integral", "ret", "max_cart_pitch", "max_track", "energy", "prev_peak",
+                     "last_force"):
+            getattr(self, name)[idx] = 0.0
+        self.steps[idx] = 0
+        self.failure[idx] = -1
+        self.succeeded[idx] = False
+        raw = self._raw_obs(idx)
+        obs = self._noisy(raw, idx)
+        self._obs_hist[:, idx] = obs  # fill the delay line with the first observation
+        return self._delayed(obs, idx)
+
+    # ---- stepping ------------------------------------------------------------------------
+    def motor_command(self, actions: np.ndarray) -> np.ndarray:
+        """Motor force per copy from the (clipped) actions."""
+        c = self.cfg.control
+        a = actions[:, 0]
+        if c.action_mode == "force":
+            return a * c.force_limit_N
+        lo, hi = c.speed_range_mps
+        v_cmd = lo + 0.5 * (a + 1.0) * (hi - lo)
+        err = v_cmd - self.sim.state[7]
+        force = c.kp_Nspm * err + c.ki_Npm * self.integral
+        # integrate unless saturated and pushing further into saturation (anti-windup)
+        sat = np.abs(force) >= c.force_limit_N
+        self.integral += np.where(sat & (np.sign(err) == np.sign(force)), 0.0, err * self.dt)
+        return np.clip(force, -c.force_limit_N, c.force_limit_N)
+
+    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                          dict[str, Any]]:
+        """Advance every copy by one control period (no autoreset)."""
+        n = self.num_envs
+        space = self.single_action_space
+        a = check_actions(actions, (n, *space.shape), space.low, space.high)
+        force = self.motor_command(a)
+        sim = self.sim
+        y = sim.state
+        height = -y[15]
+        airspeed = np.sqrt(y[20] ** 2 + y[21] ** 2 + y[22] ** 2)
+        wind = self.scenarios.wind_mps[:, self.scenario_idx] + self.dryden.gust(height, airspeed)
+        v_before = y[7].copy()
+        sim.step(force, wind, substeps=self.substeps)
+        self.dryden.step(self.dt, height, airspeed)
+        self._wind = wind
+        self.steps += 1
+        y = sim.state
+        ev = sim.events
+        # episode bookkeeping
+        self.energy += np.abs(force) * 0.5 * np.abs(v_before + y[7]) * self.dt
+        self.max_track = np.maximum(self.max_track, np.abs(y[0]))
+        self.last_force = force
+        raw = self._raw_obs(None)
+        self.max_cart_pitch = np.maximum(self.max_cart_pitch, np.abs(raw[11]))
+        captured = sim.phase == Phase.CAPTURED
+        # termination
+        fail = np.full(n, -1, dtype=int)
+        box = ~np.isnan(ev.box_contact_time_s)
+        checks = (
+            ~np.isnan(ev.miss_time_s),
+            ~captured & (self._p_height_above_rails() <= 0.0),
+            box,
+            (y[0] > self.cfg.track.end_x) | (y[0] < self.cfg.track.begin_x),
+            ev.peak_reaction_force_N > self.params.reaction.structural_limit_N,
+        )
+        for code in range(len(checks) - 1, -1, -1):  # the first in FAILURES wins
+            fail = np.where(checks[code], code, fail)
+        new_fail = (fail >= 0) & (self.failure < 0)
+        self.failure = np.where(new_fail, fail, self.failure)
+        # box contact after capture (a sink rate no cart motion can absorb) is recorded but
+        # lets the landing finish, unless the config says it always ends the episode
+        ends = (fail >= 0) & ~(box & captured & (fail == FAILURES.index("box_contact"))
+                               & (self.cfg.box_contact_ends == "before_capture"))
+        stopped = captured & (np.abs(y[7]) < self.cfg.success_speed_mps)
+        success = stopped & (self.failure < 0)
+        terminated = ends | stopped
+        truncated = ~terminated & (self.steps * self.dt >= self.cfg.time_limit_s - 1e-9)
+        failed = new_fail
+        self.succeeded |= success
+        # reward
+        w = self.cfg.reward
+        dt = self.dt
+        close = w.align_height_m / (w.align_height_m + np.maximum(raw[2], 0.0))
+        pre = ~captured & np.isnan(ev.touchdown_time_s)
+        peak = ev.peak_reaction_force_N
+        limit = self.params.reaction.structural_limit_N
+        terms = {
+            "align_position": np.where(pre, -w.align_position * dt * close *
+                                       np.minimum(np.abs(raw[0]) / 30.0, 1.0), 0.0),
+            "align_speed": np.where(pre, -w.align_speed * dt * close *
+                                    np.minimum(np.abs(raw[3]) / 10.0, 1.0), 0.0),
+            "force": -w.force * dt * ev.step_peak_reaction_force_N / limit,
+            "peak_force": -w.peak_force * (peak - self.prev_peak) / limit,
+            "effort": -w.effort * dt * (force / self.cfg.control.force_limit_N) ** 2,
+            "time": np.full(n, -w.time * dt),
+            "success": np.where(success, w.success, 0.0),
+            "failure": np.where(failed, -w.failure, 0.0),
+        }
+        self.prev_peak = peak.copy()
+        reward = sum(terms.values())
+        self.ret += reward
+        self.last_reward_terms = terms
+        obs = self._delayed(self._noisy(raw, slice(None)), slice(None))
+        return obs, reward, terminated, truncated, {"reward_terms": terms}
+
+    # ---- observations ---------------------------------------------------------------------
+    def _p_height_above_rails(self) -> np.ndarray:
+        y = self.sim.state
+        r_b = quat_to_matrix((y[16], y[17], y[18], y[19]))
+        c = self.sim.model.contact_rel
+        return -(y[15] + r_b[6] * c[0] + r_b[7] * c[1] + r_b[8] * c[2])
+
+    def _raw_obs(self, idx: Any) -> np.ndarray:
+        """Noise-free observation quantities in physical units, ``(15, len(idx))``."""
+        sim = self.sim
+        y = sim.state if idx is None else sim.state[:, idx]
+        model = sim.model if idx is None else sim.model.take(idx)
+        r_s, r_b = qty.cart_matrix(y), qty.uav_matrix(y)
+        c = model.contact_rel
+        p = [y[13 + i] + r_b[3 * i] * c[0] + r_b[3 * i + 1] * c[1] + r_b[3 * i + 2] * c[2]
+             for i in range(3)]
+        o = qty.cart_origin_f(y, model, r_s)
+        pz = model.platform_z
+        plat = [o[i] + r_s[3 * i + 2] * pz for i in range(3)]
+        wind = None
+        if idx is None and hasattr(self, "_wind"):
+            wind = self._wind
+        elif idx is not None:
+            pick = self.scenario_idx[idx]
+            wind = self.scenarios.wind_mps[:, pick]
+        va = [y[20 + i] - (0.0 if wind is None else wind[i]) for i in range(3)]
+        u_b = r_b[0] * va[0] + r_b[3] * va[1] + r_b[6] * va[2]
+        w_b = r_b[2] * va[0] + r_b[5] * va[1] + r_b[8] * va[2]
+        gaps = qty.support_gaps_m(y, model)
+        out = np.empty((len(OBS_NAMES), y.shape[1]))
+        out[0] = p[0] - plat[0]
+        out[1] = p[1] - plat[1]
+        out[2] = -(p[2] - plat[2])  # height of P above the platform (up positive)
+        out[3] = y[20] - y[7]
+        out[4] = y[21] - y[8]
+        out[5] = -(y[22] - y[9])  # climb rate relative to the cart
+        out[6] = -np.arcsin(np.clip(r_b[6], -1.0, 1.0))
+        out[7] = y[24]
+        out[8] = np.sqrt(va[0] ** 2 + va[1] ** 2 + va[2] ** 2)
+        out[9] = np.arctan2(w_b, u_b)
+        out[10] = y[7]
+        out[11] = -np.arcsin(np.clip(r_s[6], -1.0, 1.0))
+        out[12] = gaps.min(axis=0)
+        out[13] = (sim.phase if idx is None else sim.phase[idx]) == Phase.CAPTURED
+        out[14] = self.cfg.track.end_x - y[0]
+        return out
+
+    def _noisy(self, raw: np.ndarray, idx: Any) -> np.ndarray:
+        """Scaled observation ``(k, 15)`` with sensor noise where the scenario turns it on."""
+        obs = ((raw - OBS_OFFSET[:, None]) / OBS_SCALE[:, None]).T
+        noisy = self.noisy[idx]
+        if np.any(noisy):
+            z = self.noise.normal(len(OBS_NAMES), idx).T
+            obs = obs + np.where(noisy[:, None], z * self._noise_scaled, 0.0)
+        clip = self.cfg.observation.clip
+        return np.clip(obs, -clip, clip)
+
+    def _delayed(self, obs: np.ndarray, idx: Any) -> np.ndarray:
+        """Push ``obs`` into the delay line and return what each copy sees now."""
+        hist = self._obs_hist
+        depth = hist.shape[0]
+        if depth == 1:
+            return obs.astype(np.float32)
+        if isinstance(idx, slice):
+            self._hist_pos = (self._hist_pos + 1) % depth
+            hist[self._hist_pos] = obs
+            rows = (self._hist_pos - self.delay) % depth
+            out = hist[rows, np.arange(self.num_envs)]
+        else:
+            out = obs  # right after a reset the line holds the first observation only
+        return out.astype(np.float32)
+
+    # ---- metrics ----------------------------------------------------------------------------
+    def episode_metrics(self, idx: np.ndarray) -> dict[str, np.ndarray]:
+        """tasks.md section 5 metrics of copies ``idx`` (their episode just ended)."""
+        ev = self.sim.events
+        vel = ev.touchdown_velocity_s[:, idx]
+        point = ev.touchdown_point_s[:, idx]
+        reason = np.array([None if f < 0 else FAILURES[f] for f in self.failure[idx]],
+                          dtype=object)
+        return {
+            "success": self.succeeded[idx].copy(),
+            "failure_reason": reason,
+            "captured": ~np.isnan(ev.touchdown_time_s[idx]),
+            "peak_reaction_force_N": ev.peak_reaction_force_N[idx].copy(),
+            "touchdown_rel_speed_mps": np.sqrt(np.sum(vel**2, axis=0)),
+            "touchdown_rel_speed_along_mps": np.abs(vel[0]),
+            "touchdown_sink_rate_mps": vel[2].copy(),
+            "touchdown_offset_m": np.abs(point[0] - self.sim.model.r_gs[0]),
+            "min_support_gap_mm": 1e3 * ev.min_support_gap_m[idx],
+            "max_cart_pitch_rad": self.max_cart_pitch[idx].copy(),
+            "track_used_m": self.max_track[idx].copy(),
+            "motor_energy_J": self.energy[idx].copy(),
+            "time_to_capture_s": ev.touchdown_time_s[idx].copy(),
+            "return": self.ret[idx].copy(),
+            "episode_length_s": self.steps[idx] * self.dt,
+            "scenario": np.array([self.scenarios.names[k] for k in self.scenario_idx[idx]],
+                                 dtype=object),
+        }
+
+    def resolved_config(self) -> dict[str, Any]:
+        """The task config as a plain mapping (for run folders)."""
+        return as_dict(self.cfg)
+
+
+def _as_mapping(config: str | Path | dict[str, Any] | None) -> dict[str, Any]:
+    if config is None:
+        return {}
+    if isinstance(config, str | Path):
+        return read_yaml(config)
+    return dict(config)
+
+
+def _option(options: dict[str, Any] | None, key: str, k: int) -> np.ndarray | None:
+    if not options:
+        return None
+    unknown = [o for o in options if o != key]
+    if unknown:
+        raise ValueError(f"reset option {unknown[0]!r} is not allowed: allowed options are "
+                         f"[{key!r}]")
+    v = np.atleast_1d(np.asarray(options[key]))
+    if v.dtype.kind not in "iu":
+        raise ValueError(f"options[{key!r}] = {options[key]!r} is not allowed: must be integers")
+    if v.size == 1:
+        v = np.full(k, int(v[0]))
+    if v.size != k:
+        raise ValueError(f"options[{key!r}] has {v.size} entries, need {k}")
+    return v.astype(int)
+
+
+class LandingEnv(SingleEnv):
+    """Meet an approaching, uncontrolled UAV with the launcher's cart, then stop.
+
+    ## Description
+    A 1.5 kg fixed-wing UAV glides toward the track, uncontrolled, with its engine at constant
+    thrust. The cart (levitating on superconductors, pushed by a linear motor) must be
+    beneath it when its belly contact point reaches the platform, moving with it, so that
+    the capture spring-damper sees little relative velocity; then both brake to rest on
+    the track. Physics: ``envs.physics`` (model.md), 2 ms RK4 under 50 Hz control.
+
+    ## Action Space
+    ``Box(-1, 1, (1,), float32)``. ``action_mode="speed"`` (default): the cart speed command,
+    mapped linearly to ``control.speed_range_mps`` (-5 to 35 m/s) and tracked by a PI loop
+    (``kp_Nspm`` 40, ``ki_Npm`` 20, run at the control rate, anti-windup) whose force is
+    clipped to ``control.force_limit_N`` (60 N). ``action_mode="force"``: the motor force as a
+    fraction of that limit. Finite actions outside [-1, 1] are clipped; NaN, infinite or
+    wrongly shaped actions raise ``ValueError``.
+
+    ## Observation Space
+    ``Box(-20, 20, (15,), float32)``: ``(raw - offset) / scale``, clipped to the bounds.
+
+    | # | quantity | unit | offset | scale |
+    |---|---|---|---|---|
+    | 0 | contact point P ahead of the platform centre, along the track | m | 0 | 30 |
+    | 1 | P right of the platform centre | m | 0 | 0.1 |
+    | 2 | P above the platform plane | m | 0 | 10 |
+    | 3 | UAV minus cart velocity, along the track | m/s | 0 | 10 |
+    | 4 | UAV minus cart velocity, lateral | m/s | 0 | 1 |
+    | 5 | UAV minus cart climb rate (up positive) | m/s | 0 | 5 |
+    | 6 | UAV pitch (nose up positive) | rad | 0 | 0.1 |
+    | 7 | UAV pitch rate | rad/s | 0 | 1 |
+    | 8 | UAV airspeed | m/s | 21 | 5 |
+    | 9 | UAV angle of attack | rad | 0 | 0.1 |
+    | 10 | cart speed along the track | m/s | 0 | 20 |
+    | 11 | cart pitch | rad | 0 | 0.005 |
+    | 12 | smallest support gap | m | 0.006 | 0.003 |
+    | 13 | contact flag (UAV captured) | - | 0 | 1 |
+    | 14 | track left ahead of the cart | m | 0 | 250 |
+
+    Scenarios with sensor noise add Gaussian noise of ``observation.noise_std`` (physical
+    units, per quantity) and may delay the observation by whole control steps.
+
+    ## Rewards
+    Per control step, each term in ``info["reward_terms"]``; they sum to the reward. Dense
+    terms are rates times the control period, so the scale does not depend on the rate.
+
+    - ``align_position``: before touchdown, ``-w |x_P - x_platform| / 30 m`` (capped at 1),
+      weighted by closeness ``h_ref / (h_ref + h)`` (``h`` P's height above the platform,
+      ``h_ref`` = ``align_height_m``): be beneath the UAV when it comes down;
+    - ``align_speed``: the same for the along-track speed difference over 10 m/s: match
+      its speed;
+    - ``force``: after touchdown, ``-w`` times the step's peak capture force over the
+      structural limit (1000 N): keep the loads low throughout;
+    - ``peak_force``: ``-w`` times the rise of the episode's peak capture force over the
+      limit; over an episode it sums to ``-w peak / limit``: the peak weighted most;
+    - ``effort``: ``-w (force / force limit)^2``: motor effort;
+    - ``time``: ``-w`` per second (0 by default);
+    - ``success`` (+w) and ``failure`` (-w): once, at the end.
+
+    Weights in ``configs/tasks/landing.yaml`` (``reward``).
+
+    ## Starting State
+    The cart at rest at its equilibrium gap, 20 m from the track's beginning (the origin);
+    the UAV from the scenario (``scenario=`` a name, a suite, ``random:SEED:N`` or
+    ``default``, the training distribution of tasks.md section 4). With several scenarios a
+    copy draws one per episode from its own stream (``options={"scenario_index": k}``
+    picks one). Steady wind, Dryden turbulence and sensor noise come from the scenario.
+
+    ## Episode End
+    Termination: success when the UAV is captured and the cart's speed is below
+    ``success_speed_mps`` (0.2 m/s); failure (``failure_reason``) when P passes the platform
+    plane outside the platform (``missed_platform``), the UAV reaches the track
+    (``hit_track``), a support box touches the rails (``box_contact``), the cart passes a
+    track end (``track_end``) or the capture force exceeds the structural limit
+    (``structural_limit``). Truncation at ``time_limit_s`` (20 s). At the end ``info["metrics"]``
+    holds the tasks.md section 5 metrics.
+
+    ## Arguments
+    ``scenario`` (default ``"default"``), ``config`` (a mapping or YAML path merged over
+    ``configs/tasks/landing.yaml``; unknown keys fail), ``action_mode`` (``"speed"`` or
+    ``"force"``), ``render_mode`` (``None``).
+
+    ## Version History
+    - v0: first version.
+    """
+
+    def __init__(self, scenario: str = "default", config: Any = None,
+                 action_mode: str | None = None, render_mode: str | None = None):
+        super().__init__(LandingTask(1, scenario, config, action_mode, render_mode))
+        self.metadata = {**self.metadata, **self.task.metadata}
+        self.render_mode = render_mode
+
+
+class LandingVecEnv(BatchVectorEnv):
+    """N copies of :class:`LandingEnv` as one native vector environment (same-step autoreset).
+
+    ``gymnasium.make_vec("MagLaunch/Landing-v0", num_envs=N, ...)`` builds it; the keyword
+    arguments are those of :class:`LandingEnv`. ``reset(seed=s)`` seeds copy ``i`` with
+    ``s + i``, so copy ``i`` reproduces ``LandingEnv`` reset with seed ``s + i``.
+    """
+
+    def __init__(self, num_envs: int = 1, scenario: str = "default", config: Any = None,
+                 action_mode: str | None = None, render_mode: str | None = None):
+        super().__init__(LandingTask(num_envs, scenario, config, action_mode, render_mode))
+        self.render_mode = render_mode

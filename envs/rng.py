@@ -1,0 +1,93 @@
+"""Per-copy random streams, drawn for all copies at once.
+
+Each copy owns a 64-bit key; its stream is SplitMix64 (Steele, Lea & Flood 2014) started
+at that key, and its ``j``-th output is ``mix(key + (j + 1) * GOLDEN)``. Because an output
+depends only on the copy's key and its own draw counter, a batch draws for every copy in
+one vectorised operation, and copy ``i`` of a batch gets exactly the numbers it would get
+alone: no global generator, no Python loop over copies. ``numpy.random.SeedSequence``
+turns a user seed into the key, so nearby seeds give unrelated streams.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+_S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
+_TWO_M53 = 2.0**-53
+
+
+def mix(z: np.ndarray) -> np.ndarray:
+    """SplitMix64's output function (a bijection on uint64)."""
+    z = (z ^ (z >> _S30)) * _M1
+    z = (z ^ (z >> _S27)) * _M2
+    return z ^ (z >> _S31)
+
+
+def key_from_seed(seed: int) -> np.uint64:
+    """A copy's stream key from a non-negative integer seed."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ValueError(f"seed = {seed!r} is not allowed: must be a non-negative integer")
+    state = np.random.SeedSequence(int(seed)).generate_state(1, dtype=np.uint64)
+    return np.uint64(state[0])
+
+
+def derive(keys: np.ndarray, salt: int) -> np.ndarray:
+    """Independent child keys (per copy) for another purpose, e.g. the next episode."""
+    with np.errstate(over="ignore"):
+        return mix(np.asarray(keys, dtype=np.uint64) + np.uint64(salt) * GOLDEN + GOLDEN)
+
+
+def uniform(keys: np.ndarray, counters: np.ndarray, k: int) -> np.ndarray:
+    """``k`` uniforms in (0, 1) per copy, shape ``(k, N)``: outputs ``counters .. +k-1``."""
+    j = np.asarray(counters, dtype=np.uint64)[None, :] + np.arange(1, k + 1, dtype=np.uint64)[:,
+                                                                                              None]
+    with np.errstate(over="ignore"):
+        bits = mix(np.asarray(keys, dtype=np.uint64)[None, :] + j * GOLDEN)
+    return ((bits >> _S11).astype(np.float64) + 0.5) * _TWO_M53
+
+
+def normal(keys: np.ndarray, counters: np.ndarray, k: int) -> np.ndarray:
+    """``k`` standard normals per copy, shape ``(k, N)``.
+
+    Box-Muller; uses ``2 ceil(k/2)`` outputs of each stream.
+    """
+    m = (k + 1) // 2
+    u = uniform(keys, counters, 2 * m)
+    r = np.sqrt(-2.0 * np.log(u[:m]))
+    ang = 2.0 * np.pi * u[m:]
+    return np.concatenate([r * np.cos(ang), r * np.sin(ang)])[:k]
+
+
+def draws_used(k: int, kind: str = "normal") -> int:
+    """How far a copy's counter advances for ``k`` draws of ``kind``."""
+    return 2 * ((k + 1) // 2) if kind == "normal" else k
+
+
+class Streams:
+    """Keys and counters of N copies; ``normal(k)``/``uniform(k)`` advance the counters."""
+
+    def __init__(self, n: int):
+        self.keys = np.zeros(n, dtype=np.uint64)
+        self.counters = np.zeros(n, dtype=np.uint64)
+
+    def seed(self, idx: Any, keys: np.ndarray) -> None:
+        """Restart copies ``idx`` on ``keys``."""
+        self.keys[idx] = keys
+        self.counters[idx] = 0
+
+    def normal(self, k: int, idx: Any = slice(None)) -> np.ndarray:
+        """``(k, len(idx))`` standard normals for copies ``idx``."""
+        out = normal(self.keys[idx], self.counters[idx], k)
+        self.counters[idx] += np.uint64(draws_used(k))
+        return out
+
+    def uniform(self, k: int, idx: Any = slice(None)) -> np.ndarray:
+        """``(k, len(idx))`` uniforms in (0, 1) for copies ``idx``."""
+        out = uniform(self.keys[idx], self.counters[idx], k)
+        self.counters[idx] += np.uint64(k)
+        return out

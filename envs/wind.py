@@ -1,0 +1,116 @@
+"""Steady wind plus Dryden turbulence (MIL-F-8785C, low-altitude form), batched.
+
+Low-altitude model (h in feet, 10 ft < h < 1000 ft; h is clamped to that range):
+
+- scale lengths ``L_w = h``, ``L_u = L_v = h / (0.177 + 0.000823 h)^1.2``;
+- intensities ``sigma_w = 0.1 W20``, ``sigma_u = sigma_v = sigma_w / (0.177 + 0.000823 h)^0.4``
+  with ``W20`` the wind speed at 20 ft: light 15 kt, moderate 30 kt, severe 45 kt;
+- spectra (spatial frequency Omega): ``Phi_u = sigma_u^2 (2 L_u / pi) / (1 + (L_u Omega)^2)``
+  and ``Phi_v,w = sigma^2 (L / pi) (1 + 3 (L Omega)^2) / (1 + (L Omega)^2)^2``.
+
+In time, with ``T = L / V`` (V the UAV's airspeed), u is a first-order (Ornstein-Uhlenbeck)
+process and v, w are white noise through ``K (1 + sqrt(3) T s) / (1 + T s)^2`` with
+``K = sigma sqrt(T)`` (which gives variance sigma^2). Both are discretised *exactly* over
+the update interval (state transition and the noise covariance in closed form), so the
+statistics do not depend on the step. The gust components are applied along the track
+(u), across it (v) and vertically (w, positive down), the usual simplification for a
+near-level flight path along the track.
+
+Every copy draws its noise from its own stream (:mod:`envs.rng`), three normals per
+update for u, v, w (plus three more for the second filter states).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from envs.rng import Streams
+
+FT = 0.3048
+KT = 0.514444
+INTENSITY_W20_KT = {"none": 0.0, "light": 15.0, "moderate": 30.0, "severe": 45.0}
+
+
+def dryden_parameters(height_m: Any, w20_mps: Any) -> tuple[Any, Any, Any, Any]:
+    """``(L_u, L_w, sigma_u, sigma_w)`` in metres and m/s (``L_v = L_u``, ``sigma_v = sigma_u``)."""
+    h = np.clip(np.asarray(height_m, dtype=float) / FT, 10.0, 1000.0)
+    base = 0.177 + 0.000823 * h
+    l_w = h * FT
+    l_u = h / base**1.2 * FT
+    s_w = 0.1 * np.asarray(w20_mps, dtype=float)
+    s_u = s_w / base**0.4
+    return l_u, l_w, s_u, s_w
+
+
+class DrydenBatch:
+    """Turbulence states of N copies, advanced together by ``step``.
+
+    ``w20_mps``: per-copy wind speed at 20 ft (0 switches a copy's turbulence off).
+    """
+
+    def __init__(self, n: int):
+        self.n = n
+        self.w20 = np.zeros(n)
+        self.u = np.zeros(n)  # along-track gust
+        self.x = np.zeros((2, 2, n))  # second-order filter states for v and w
+        self.streams = Streams(n)
+
+    def reset(self, idx: Any, keys: np.ndarray, w20_mps: Any, height_m: Any,
+              airspeed_mps: Any) -> None:
+        """Restart copies ``idx``: gusts drawn from their stationary distribution."""
+        idx = np.atleast_1d(np.asarray(idx))
+        self.streams.seed(idx, keys)
+        self.w20[idx] = w20_mps
+        l_u, l_w, s_u, s_w = dryden_parameters(height_m, self.w20[idx])
+        z = self.streams.normal(5, idx)
+        self.u[idx] = s_u * z[0]
+        v = np.maximum(np.asarray(airspeed_mps, dtype=float), 1.0)
+        for c, (length, sig) in enumerate(((l_u, s_u), (l_w, s_w))):
+            a = v / length
+            # stationary covariance of x1' = -a x1 + xi, x2' = -a x2 + x1 (unit white xi)
+            p11 = 1.0 / (2.0 * a)
+            p12 = 1.0 / (4.0 * a * a)
+            p22 = 1.0 / (4.0 * a**3)
+            l11 = np.sqrt(p11)
+            l21 = p12 / l11
+            l22 = np.sqrt(np.maximum(p22 - l21 * l21, 0.0))
+            self.x[c, 0, idx] = l11 * z[1 + 2 * c] * (sig > 0)
+            self.x[c, 1, idx] = (l21 * z[1 + 2 * c] + l22 * z[2 + 2 * c]) * (sig > 0)
+
+    def gust(self, height_m: Any, airspeed_mps: Any) -> np.ndarray:
+        """Current gust velocity ``(3, N)`` in the track frame (z down)."""
+        l_u, l_w, s_u, s_w = dryden_parameters(height_m, self.w20)
+        v = np.maximum(np.asarray(airspeed_mps, dtype=float), 1.0)
+        out = np.empty((3, self.n))
+        out[0] = self.u
+        for c, (length, sig, row) in enumerate(((l_u, s_u, 1), (l_w, s_w, 2))):
+            t = length / v
+            k = sig * np.sqrt(t) / (t * t)
+            out[row] = k * ((1.0 - np.sqrt(3.0)) * self.x[c, 1] + np.sqrt(3.0) * t * self.x[c, 0])
+        return out
+
+    def step(self, dt: float, height_m: Any, airspeed_mps: Any) -> None:
+        """Advance every copy by ``dt`` (exact discretisation, fresh noise per copy)."""
+        l_u, l_w, s_u, s_w = dryden_parameters(height_m, self.w20)
+        v = np.maximum(np.asarray(airspeed_mps, dtype=float), 1.0)
+        z = self.streams.normal(5)
+        e = np.exp(-dt * v / l_u)
+        self.u = e * self.u + s_u * np.sqrt(1.0 - e * e) * z[0]
+        for c, length in enumerate((l_u, l_w)):
+            a = v / length
+            ea = np.exp(-a * dt)
+            e2 = ea * ea
+            x1, x2 = self.x[c, 0], self.x[c, 1]
+            new1 = ea * x1
+            new2 = ea * (dt * x1 + x2)
+            # noise covariance over the step
+            q11 = (1.0 - e2) / (2.0 * a)
+            q12 = (1.0 - e2 * (1.0 + 2.0 * a * dt)) / (4.0 * a * a)
+            q22 = (2.0 - e2 * (2.0 + 4.0 * a * dt + 4.0 * a * a * dt * dt)) / (8.0 * a**3)
+            l11 = np.sqrt(q11)
+            l21 = q12 / l11
+            l22 = np.sqrt(np.maximum(q22 - l21 * l21, 0.0))
+            self.x[c, 0] = new1 + l11 * z[1 + 2 * c]
+            self.x[c, 1] = new2 + l21 * z[1 + 2 * c] + l22 * z[2 + 2 * c]
