@@ -9,16 +9,20 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium
-
 ENV_IDS = ("MagLaunch/Landing-v0", "MagLaunch/Takeoff-v0")
 
-if "MagLaunch/Landing-v0" not in gymnasium.registry:
-    gymnasium.register(id="MagLaunch/Landing-v0", entry_point="envs.landing:LandingEnv",
-                       vector_entry_point="envs.landing:LandingVecEnv")
-if "MagLaunch/Takeoff-v0" not in gymnasium.registry:
-    gymnasium.register(id="MagLaunch/Takeoff-v0", entry_point="envs.takeoff:TakeoffEnv",
-                       vector_entry_point="envs.takeoff:TakeoffVecEnv")
+try:  # the physics core (envs.physics) works without Gymnasium installed
+    import gymnasium
+except ImportError:  # pragma: no cover - exercised by a test with gymnasium blocked
+    gymnasium = None
+
+if gymnasium is not None:
+    if "MagLaunch/Landing-v0" not in gymnasium.registry:
+        gymnasium.register(id="MagLaunch/Landing-v0", entry_point="envs.landing:LandingEnv",
+                           vector_entry_point="envs.landing:LandingVecEnv")
+    if "MagLaunch/Takeoff-v0" not in gymnasium.registry:
+        gymnasium.register(id="MagLaunch/Takeoff-v0", entry_point="envs.takeoff:TakeoffEnv",
+                           vector_entry_point="envs.takeoff:TakeoffVecEnv")
 
 
 def make_sb3_vec_env(env_id: str, num_envs: int, seed: int | None = None, **env_kwargs: Any):

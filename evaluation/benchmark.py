@@ -1,6 +1,7 @@
-"""Throughput of the physics core (and, once they exist, of the environments).
+"""Throughput of the physics core and of the environments.
 
 ``python -m evaluation.benchmark [--num-envs 1,64,1024,4096] [--json FILE]``
+(``--env-num-envs``, ``--no-envs``, ``--ppo`` for the environment part)
 
 Physics: N copies of a landing approach (random per copy, seeded: UAV at 18-27 m/s on a
 -0.03 to -0.08 rad glide that meets the resting cart 0.1-1.0 s after the start), stepped
@@ -13,6 +14,12 @@ Reference: one copy of the same scenario integrated with ``scipy.integrate.solve
 (RK45, rtol 1e-6, atol 1e-9, the papers' ode45 way, on the same right-hand side and with
 the same events), measured in the same run; the ratio is batch sim-s/s over reference
 sim-s/s.
+
+Environments: agent steps per second (summed over copies) of Landing-v0 (training
+distribution, random actions, 10 physics steps per action) and Takeoff-v0 (one take-off
+per step) at N = 1, 64, 256, 1024, 4096, with finished copies reset as SB3 does.
+``--ppo``: a PPO run on the SB3 face of Landing-v0 at 1024 copies with one torch thread,
+and the share of its wall-clock time spent inside the environment's ``step``.
 """
 
 from __future__ import annotations
@@ -34,6 +41,7 @@ from envs.physics.reference import simulate_reference
 from evaluation.io import write_json
 
 DEFAULT_N = (1, 64, 1024, 4096)
+DEFAULT_ENV_N = (1, 64, 256, 1024, 4096)
 
 
 def landing_batch(n: int, seed: int = 0) -> tuple[LauncherSim, np.ndarray]:
@@ -88,6 +96,66 @@ def bench_reference(t_end: float = 1.0, rtol: float = 1e-6, atol: float = 1e-9
             "touchdown_time_s": res.events.get("touchdown_time_s")}
 
 
+def bench_env(task_name: str, n: int, seconds: float = 3.0) -> dict[str, Any]:
+    """Agent steps per second of a task's batch (random actions, autoreset as SB3 does)."""
+    from envs.landing import LandingTask
+    from envs.takeoff import TakeoffTask
+
+    task = LandingTask(n) if task_name == "landing" else TakeoffTask(n)
+    rng = np.random.default_rng(0)
+    obs = task.reset(np.arange(n), list(range(n)), None)
+
+    def one() -> None:
+        a = rng.uniform(-1.0, 1.0, (n, *task.single_action_space.shape))
+        _, _, term, trunc, _ = task.step(a)
+        done = term | trunc
+        if done.any():
+            idx = np.flatnonzero(done)
+            task.episode_metrics(idx)
+            obs[idx] = task.reset(idx, None, None)
+
+    one()  # warm-up
+    steps, t0 = 0, time.perf_counter()
+    while True:
+        one()
+        steps += 1
+        wall = time.perf_counter() - t0
+        if wall >= seconds or (task_name == "takeoff" and steps >= 1):
+            break
+    return {"num_envs": n, "steps_per_s": n * steps / wall, "wall_s": wall, "steps": steps}
+
+
+def bench_ppo(num_envs: int = 1024, timesteps: int = 131_072, n_steps: int = 64,
+              batch_size: int = 128, n_epochs: int = 10) -> dict[str, Any]:
+    """Fraction of a PPO run's wall-clock time spent inside the landing environment."""
+    import torch
+    from stable_baselines3 import PPO
+
+    from envs import make_sb3_vec_env
+
+    torch.set_num_threads(1)
+    venv = make_sb3_vec_env("MagLaunch/Landing-v0", num_envs, seed=0)
+    spent = [0.0]
+    inner = venv.step_wait
+
+    def timed() -> Any:
+        t = time.perf_counter()
+        out = inner()
+        spent[0] += time.perf_counter() - t
+        return out
+
+    venv.step_wait = timed  # type: ignore[method-assign]
+    model = PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=batch_size, n_epochs=n_epochs,
+                seed=0, device="cpu", verbose=0)
+    t0 = time.perf_counter()
+    model.learn(timesteps)
+    wall = time.perf_counter() - t0
+    return {"num_envs": num_envs, "timesteps": model.num_timesteps, "wall_s": wall,
+            "env_s": spent[0], "env_fraction": spent[0] / wall,
+            "steps_per_s": model.num_timesteps / wall, "n_steps": n_steps,
+            "batch_size": batch_size, "n_epochs": n_epochs}
+
+
 def machine() -> dict[str, Any]:
     """What the numbers were measured on."""
     return {"python": sys.version.split()[0], "numpy": np.__version__,
@@ -100,14 +168,15 @@ def main(argv: list[str] | None = None) -> int:
                                  description=__doc__.splitlines()[0])
     ap.add_argument("--num-envs", default=",".join(map(str, DEFAULT_N)),
                     help="comma-separated batch sizes (default %(default)s)")
+    ap.add_argument("--env-num-envs", default=",".join(map(str, DEFAULT_ENV_N)),
+                    help="batch sizes for the environments (default %(default)s)")
+    ap.add_argument("--no-envs", action="store_true", help="skip the environment part")
+    ap.add_argument("--ppo", action="store_true",
+                    help="also measure the share of a PPO run spent in Landing-v0")
     ap.add_argument("--json", type=Path, help="also write the results to this JSON file")
     args = ap.parse_args(argv)
-    try:
-        sizes = [int(s) for s in args.num_envs.split(",") if s.strip()]
-    except ValueError:
-        ap.error(f"--num-envs = {args.num_envs!r} is not allowed: comma-separated integers")
-    if not sizes or min(sizes) < 1:
-        ap.error(f"--num-envs = {args.num_envs!r} is not allowed: batch sizes must be >= 1")
+    sizes = _sizes(ap, "--num-envs", args.num_envs)
+    env_sizes = _sizes(ap, "--env-num-envs", args.env_num_envs)
 
     physics = []
     print(f"{'N':>6} {'env.substeps/s':>16} {'sim s/s':>10} {'captured':>9}")
@@ -122,11 +191,38 @@ def main(argv: list[str] | None = None) -> int:
     for r in physics:
         r["ratio_to_reference"] = r["sim_s_per_s"] / ref["sim_s_per_s"]
         print(f"  N = {r['num_envs']:>5}: {r['ratio_to_reference']:,.0f} x the reference")
-    out = {"physics": physics, "reference": ref, "machine": machine()}
+    out: dict[str, Any] = {"physics": physics, "reference": ref, "machine": machine()}
+    if not args.no_envs:
+        out["envs"] = {}
+        for task_name in ("landing", "takeoff"):
+            rows = []
+            for n in env_sizes:
+                r = bench_env(task_name, n)
+                rows.append(r)
+                rate = r["steps_per_s"]
+                shown = f"{rate:>10,.0f}" if rate >= 100 else f"{rate:>10.2f}"
+                print(f"{task_name:>8} N = {n:>5}: {shown} agent steps/s")
+            out["envs"][task_name] = rows
+    if args.ppo:
+        r = bench_ppo()
+        out["ppo"] = r
+        print(f"PPO on Landing-v0, {r['num_envs']} copies, n_steps {r['n_steps']}, batch "
+              f"{r['batch_size']}, {r['n_epochs']} epochs: {r['steps_per_s']:,.0f} steps/s, "
+              f"{100 * r['env_fraction']:.1f} % of the wall-clock time in the environment")
     if args.json:
         write_json(args.json, out)
         print(f"wrote {args.json}")
     return 0
+
+
+def _sizes(ap: argparse.ArgumentParser, flag: str, text: str) -> list[int]:
+    try:
+        sizes = [int(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        ap.error(f"{flag} = {text!r} is not allowed: comma-separated integers")
+    if not sizes or min(sizes) < 1:
+        ap.error(f"{flag} = {text!r} is not allowed: batch sizes must be >= 1")
+    return sizes
 
 
 if __name__ == "__main__":

@@ -55,10 +55,11 @@ def write_columns_csv(path: str | Path, data: Mapping[str, Sequence[Any]]) -> Pa
 
 
 def _fmt(v: Any) -> Any:
+    """A CSV cell: floats round-trip exactly (shortest repr), NumPy scalars as Python ones."""
+    if hasattr(v, "item") and not isinstance(v, str):
+        v = v.item()
     if isinstance(v, float):
-        return repr(v)
-    if hasattr(v, "item"):
-        return _fmt(v.item())
+        return repr(float(v))
     return v
 
 

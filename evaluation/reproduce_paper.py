@@ -104,8 +104,9 @@ def summarise(results: dict[tuple[str, str], CaseResult]) -> dict[str, dict[str,
     return summary
 
 
-def print_table(summary: dict[str, dict[str, Any]], file: Any = sys.stdout) -> None:
-    """Ours against the papers', one row per key result."""
+def print_table(summary: dict[str, dict[str, Any]], file: Any = None) -> None:
+    """Ours against the papers', one row per key result (to ``file``, default stdout)."""
+    file = sys.stdout if file is None else file
     keys = {
         "sim1": ("liftoff_time_s", "liftoff_speed_mps", "liftoff_distance_m"),
         "sim2": ("liftoff_time_s", "liftoff_speed_mps", "liftoff_distance_m"),

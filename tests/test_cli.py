@@ -59,7 +59,8 @@ def test_reproduce_paper_requires_out():
 
 def test_benchmark_json(tmp_path):
     out = tmp_path / "bench.json"
-    r = run("-m", "evaluation.benchmark", "--num-envs", "2,8", "--json", str(out))
+    r = run("-m", "evaluation.benchmark", "--num-envs", "2,8", "--env-num-envs", "2",
+            "--json", str(out))
     assert r.returncode == 0, r.stderr
     data = json.loads(out.read_text())
     assert [p["num_envs"] for p in data["physics"]] == [2, 8]
@@ -69,6 +70,9 @@ def test_benchmark_json(tmp_path):
         assert p["captured_fraction"] > 0.5  # the timed window includes captures
     assert data["reference"]["sim_s_per_s"] > 0
     assert "x the reference" in r.stdout
+    for task in ("landing", "takeoff"):
+        assert [e["num_envs"] for e in data["envs"][task]] == [2]
+        assert data["envs"][task][0]["steps_per_s"] > 0
 
 
 @pytest.mark.parametrize("bad", ["0,4", "a,b", ""])
@@ -79,8 +83,10 @@ def test_benchmark_rejects_bad_sizes(bad):
 
 
 def test_physics_core_does_not_import_rl_libraries():
-    code = ("import sys, envs.physics, evaluation.paper_cases; "
-            "bad = [m for m in ('gymnasium', 'stable_baselines3', 'torch') if m in sys.modules]; "
-            "print(bad); sys.exit(1 if bad else 0)")
+    # with the RL libraries made unimportable, the core and the paper cases still run
+    code = ("import sys; sys.modules.update(gymnasium=None, stable_baselines3=None, torch=None); "
+            "import envs.physics, evaluation.paper_cases, evaluation.reproduce_paper; "
+            "from envs.physics import LauncherSim; LauncherSim('gabriel', 2).step(0.0); "
+            "print('ok')")
     r = run("-c", code)
-    assert r.returncode == 0, r.stdout + r.stderr
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stdout + r.stderr

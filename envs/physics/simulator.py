@@ -30,7 +30,7 @@ import numpy as np
 from . import quantities as qty
 from ._alloc import tune_malloc
 from .dynamics import Aux, Inputs, Modes, derivative
-from .equilibrium import mount_uav
+from .equilibrium import mount_uav, rest_state
 from .integrator import RK4
 from .model import PhysicsModel
 from .params import (
@@ -156,6 +156,8 @@ class LauncherSim:
         self._rk = RK4(self.n)
         self._aux0 = Aux()
         self._aux1 = Aux()
+        # start valid: carts at rest at their equilibrium gap with the UAV mounted
+        self.set_state(rest_state(self.model, 0.0, loaded=True), Phase.ATTACHED)
 
     # ---- state --------------------------------------------------------------------------
     @property
