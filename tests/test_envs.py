@@ -308,3 +308,28 @@ def test_takeoff_contexts_are_seeded_per_copy():
         s, _ = single.reset(seed=9 + i)
         assert np.array_equal(s, o[i])
     assert len({tuple(r) for r in o}) == 4
+
+
+def test_sensor_delay_and_noise():
+    """'noisy' = nominal seen one control step late through Gaussian noise."""
+    a = landing(scenario="nominal").unwrapped
+    b = landing(scenario="noisy").unwrapped
+    oa, _ = a.reset(seed=2)
+    ob, _ = b.reset(seed=2)
+    prev = oa
+    lag, now = [], []
+    for _ in range(60):
+        oa, *_ = a.step(np.array([0.6]))
+        ob, *_ = b.step(np.array([0.6]))
+        lag.append(ob - prev)
+        now.append(ob - oa)
+        prev = oa
+    lag, now = np.array(lag[1:]), np.array(now[1:])
+    std = np.array([b.task.cfg.observation.noise_std[k] for k in OBS_NAMES])
+    scaled = std / envs.landing.OBS_SCALE
+    moving = OBS_NAMES.index("cart_speed_mps")
+    # against the previous step the difference is pure noise of the configured size ...
+    assert lag[:, moving].std() == pytest.approx(scaled[moving], rel=0.35)
+    assert np.all(np.abs(lag.mean(axis=0)) <= 4 * scaled / np.sqrt(len(lag)) + 1e-7)
+    # ... against the same step it also carries the step's change (the cart accelerates)
+    assert np.abs(now[:, moving]).mean() > 3 * np.abs(lag[:, moving]).mean()

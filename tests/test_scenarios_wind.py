@@ -140,7 +140,7 @@ def test_dryden_statistics(dt):
     lag = round(0.2 / dt)
     first = d.gust(h, v)
     samples = [first]
-    for k in range(lag):
+    for _ in range(lag):
         d.step(dt, h, v)
     samples.append(d.gust(h, v))
     g0, g1 = samples
