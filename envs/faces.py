@@ -74,7 +74,8 @@ class SingleEnv(gym.Env):
         obs = self.task.reset(np.array([0]), None if seed is None else [seed],
                               _single_options(options))
         self._needs_reset = False
-        return obs[0], {}
+        info = self.task.reset_info(np.array([0])) if hasattr(self.task, "reset_info") else {}
+        return obs[0], {k: _scalar(v[0]) for k, v in info.items()}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._needs_reset:
@@ -130,7 +131,9 @@ class BatchVectorEnv(VectorEnv):
         if seeds is None and self.task.keys_unset(slice(None)):
             base = int(np.random.SeedSequence().generate_state(1, np.uint32)[0])
             seeds = [base + i for i in range(n)]
-        return self.task.reset(np.arange(n), seeds, options), {}
+        obs = self.task.reset(np.arange(n), seeds, options)
+        info = self.task.reset_info(np.arange(n)) if hasattr(self.task, "reset_info") else {}
+        return obs, info
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                           dict[str, Any]]:

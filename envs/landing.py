@@ -45,10 +45,10 @@ class ControlConfig:
     """Action mapping and the inner speed loop."""
 
     action_mode: Literal["speed", "force"] = "speed"
-    speed_range_mps: tuple[float, float] = field_range(-60.0, 60.0, default=(-5.0, 35.0))
-    kp_Nspm: float = field_range(0.0, 1e4, default=40.0)
-    ki_Npm: float = field_range(0.0, 1e4, default=20.0)
-    force_limit_N: float = field_range(1.0, 1e4, default=60.0)
+    speed_range_mps: tuple[float, float] = field_range(-60.0, 60.0, default=(-10.0, 45.0))
+    kp_Nspm: float = field_range(0.0, 1e4, default=60.0)
+    ki_Npm: float = field_range(0.0, 1e4, default=30.0)
+    force_limit_N: float = field_range(1.0, 1e4, default=180.0)
 
 
 @dataclass(frozen=True)
@@ -101,6 +101,7 @@ class LandingConfig:
     control_period_s: float = field_range(1e-4, 1.0, default=0.02)
     time_limit_s: float = field_range(0.1, 600.0, default=20.0)
     success_speed_mps: float = field_range(0.0, 10.0, default=0.2)
+    motor_force_limit_N: float = field_range(1.0, 1e4, default=180.0)
     box_contact_ends: Literal["before_capture", "always"] = "before_capture"
     track: Track = field(default_factory=Track)
     control: ControlConfig = field(default_factory=ControlConfig)
@@ -145,7 +146,8 @@ class LandingTask:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
             params = load_params(cfg.physics, {"numerics.dt_s": cfg.physics_dt_s,
-                                               "numerics.control_period_s": cfg.control_period_s})
+                                               "numerics.control_period_s": cfg.control_period_s,
+                                               "motor.force_limit_N": cfg.motor_force_limit_N})
         if cfg.control.force_limit_N > params.motor.force_limit_N:
             raise ConfigError(f"control.force_limit_N = {cfg.control.force_limit_N} is not "
                               f"allowed: must be <= motor.force_limit_N = "
@@ -180,6 +182,8 @@ class LandingTask:
         self.succeeded = np.zeros(n, dtype=bool)
         self.last_force = np.zeros(n)
         self.last_reward_terms: dict[str, np.ndarray] = {}
+        self._uav0 = np.zeros((13, n))
+        self._dryden_init = np.zeros((2, n))
         clip = cfg.observation.clip
         self.single_observation_space = spaces.Box(-clip, clip, (len(OBS_NAMES),), np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
@@ -206,7 +210,9 @@ class LandingTask:
             self.keys[idx] = rngs.derive(self.keys[idx], 1)
         keys = self.keys[idx]
         sc = self.scenarios
+        _check_options(options)
         pick = _option(options, "scenario_index", k)
+        cart_x = _option(options, "cart_x_m", k, kind="f")
         if pick is None:
             u = rngs.uniform(rngs.derive(keys, 2), np.zeros(k, dtype=np.uint64), 1)[0]
             pick = np.minimum((u * len(sc)).astype(int), len(sc) - 1)
@@ -220,12 +226,19 @@ class LandingTask:
         sim = self.sim
         sim.set_params(idx, {"uav.thrust_N": u["thrust_N"], "aero.drag_coefficient_0": cd0})
         sub = sim.model.take(idx)
-        y = rest_state(sub, 0.0, loaded=False)
+        if cart_x is not None:
+            tr = self.cfg.track
+            if np.any((cart_x < tr.begin_x) | (cart_x > tr.end_x)):
+                raise ValueError(f"options['cart_x_m'] = {cart_x} is not allowed: must lie on "
+                                 f"the track [{tr.begin_x}, {tr.end_x}] m")
+        y = rest_state(sub, 0.0 if cart_x is None else cart_x, loaded=False)
         wind = sc.wind_mps[:, pick]
         y[13:] = uav_flight_state(u["altitude_m"], u["airspeed_mps"], u["flight_path_rad"],
                                   u["pitch_rad"], u["ahead_m"], u["lateral_m"],
                                   u["heading_rad"], wind)
         sim.set_state(y, Phase.FREE, idx)
+        self._uav0[:, idx] = y[13:]
+        self._dryden_init[:, idx] = (u["altitude_m"], u["airspeed_mps"])
         self.dryden.reset(idx, rngs.derive(keys, 3), sc.w20_mps[pick], u["altitude_m"],
                           u["airspeed_mps"])
         self.noise.seed(idx, rngs.derive(keys, 4))
@@ -302,7 +315,9 @@ class LandingTask:
         # lets the landing finish, unless the config says it always ends the episode
         ends = (fail >= 0) & ~(box & captured & (fail == FAILURES.index("box_contact"))
                                & (self.cfg.box_contact_ends == "before_capture"))
-        stopped = captured & (np.abs(y[7]) < self.cfg.success_speed_mps)
+        # at rest: the cart, and the UAV on it (not still sliding in over the capture spring)
+        stopped = captured & (np.abs(y[7]) < self.cfg.success_speed_mps) & (
+            np.abs(y[20] - y[7]) < self.cfg.success_speed_mps)
         success = stopped & (self.failure < 0)
         terminated = ends | stopped
         truncated = ~terminated & (self.steps * self.dt >= self.cfg.time_limit_s - 1e-9)
@@ -406,6 +421,85 @@ class LandingTask:
             out = obs  # right after a reset the line holds the first observation only
         return out.astype(np.float32)
 
+    # ---- privileged information (baselines that need it) -----------------------------------
+    def reset_info(self, idx: Any) -> dict[str, np.ndarray]:
+        """Per-copy facts of the current episodes known before they start (reset ``info``).
+
+        ``calm_touchdown_x_m``/``calm_touchdown_time_s``: where and when the UAV would come
+        down on the platform plane of a resting cart in the scenario's steady wind without
+        gusts (the papers' prediction, used by the ``uncontrolled`` baseline); ``scenario``.
+        """
+        k = self.scenario_idx[idx]
+        return {"calm_touchdown_x_m": self.scenarios.touchdown_x_m[k].copy(),
+                "calm_touchdown_time_s": self.scenarios.touchdown_time_s[k].copy(),
+                "scenario_index": k.copy()}
+
+    def replay_touchdown(self, idx: np.ndarray, t_max_s: float | None = None
+                         ) -> dict[str, np.ndarray]:
+        """The UAV's own flight of copies ``idx`` from their episode's start, gusts included.
+
+        Before first contact the UAV does not depend on the cart, so flying it alone with the
+        same integrator, step and gust stream gives the time, place and velocity at which
+        its contact point reaches the platform plane of a resting cart (the oracle's plan).
+        Returns ``time_s``, ``x_m``, ``y_m``, ``vx_mps`` (UAV centre of mass, along the
+        track) and ``sink_mps`` per copy (NaN where it does not come down within the limit).
+        """
+        from envs.physics.dynamics import uav_derivative
+        from envs.physics.integrator import RK4
+        from envs.physics.prediction import platform_altitude_m
+
+        idx = np.asarray(idx, dtype=int)
+        k = idx.size
+        model = self.sim.model.take(idx)
+        y = self._uav0[:, idx].copy()
+        dry = DrydenBatch(k)
+        dry.reset(np.arange(k), rngs.derive(self.keys[idx], 3),
+                  self.scenarios.w20_mps[self.scenario_idx[idx]], self._dryden_init[0, idx],
+                  self._dryden_init[1, idx])
+        steady = self.scenarios.wind_mps[:, self.scenario_idx[idx]]
+        plane = platform_altitude_m(model)
+        rk, out = RK4(k, rows=13), np.empty_like(y)
+        c = model.contact_rel
+
+        def p_state(s: np.ndarray) -> tuple[Any, Any]:
+            r_b = quat_to_matrix((s[3], s[4], s[5], s[6]))
+            x = s[0] + r_b[0] * c[0] + r_b[1] * c[1] + r_b[2] * c[2]
+            h = -(s[2] + r_b[6] * c[0] + r_b[7] * c[1] + r_b[8] * c[2]) - plane
+            return x, h
+
+        res = {key: np.full(k, np.nan) for key in ("time_s", "x_m", "y_m", "vx_mps", "sink_mps")}
+        done = np.zeros(k, dtype=bool)
+        x0, h0 = p_state(y)
+        t = 0.0
+        dt = self.params.numerics.dt_s
+        limit = self.cfg.time_limit_s if t_max_s is None else t_max_s
+        for _ in range(int(round(limit / self.dt))):
+            height = -y[2]
+            speed = np.sqrt(y[7] ** 2 + y[8] ** 2 + y[9] ** 2)
+            wind = steady + dry.gust(height, speed)
+            for _s in range(self.substeps):
+                rk.step(lambda tt, yy, o, _a: uav_derivative(tt, yy, model, wind, o), t, y, dt,
+                        out)
+                q = out[3:7]
+                q /= np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+                x1, h1 = p_state(out)
+                hit = ~done & (h1 <= 0.0) & (h0 > 0.0)
+                if hit.any():
+                    f = h0[hit] / (h0[hit] - h1[hit])
+                    res["time_s"][hit] = t + f * dt
+                    res["x_m"][hit] = x0[hit] + f * (x1[hit] - x0[hit])
+                    res["y_m"][hit] = y[1][hit] + f * (out[1][hit] - y[1][hit])
+                    res["vx_mps"][hit] = y[7][hit] + f * (out[7][hit] - y[7][hit])
+                    res["sink_mps"][hit] = y[9][hit] + f * (out[9][hit] - y[9][hit])
+                    done |= hit
+                y, out = out, y
+                x0, h0 = x1, h1
+                t += dt
+            dry.step(self.dt, height, speed)
+            if done.all():
+                break
+        return res
+
     # ---- metrics ----------------------------------------------------------------------------
     def episode_metrics(self, idx: np.ndarray) -> dict[str, np.ndarray]:
         """tasks.md section 5 metrics of copies ``idx`` (their episode just ended)."""
@@ -439,6 +533,18 @@ class LandingTask:
         return as_dict(self.cfg)
 
 
+def decode(obs: np.ndarray) -> dict[str, np.ndarray]:
+    """Physical values (units of :data:`OBS_NAMES`) of observations ``(..., 15)``."""
+    raw = np.asarray(obs, dtype=np.float64) * OBS_SCALE + OBS_OFFSET
+    return {name: raw[..., i] for i, name in enumerate(OBS_NAMES)}
+
+
+def speed_action(v_cmd_mps: np.ndarray, control: ControlConfig) -> np.ndarray:
+    """The ``action_mode="speed"`` action ``(N, 1)`` that commands ``v_cmd_mps``."""
+    lo, hi = control.speed_range_mps
+    return np.clip(2.0 * (np.asarray(v_cmd_mps) - lo) / (hi - lo) - 1.0, -1.0, 1.0)[..., None]
+
+
 def _as_mapping(config: str | Path | dict[str, Any] | None) -> dict[str, Any]:
     if config is None:
         return {}
@@ -447,21 +553,32 @@ def _as_mapping(config: str | Path | dict[str, Any] | None) -> dict[str, Any]:
     return dict(config)
 
 
-def _option(options: dict[str, Any] | None, key: str, k: int) -> np.ndarray | None:
-    if not options:
-        return None
-    unknown = [o for o in options if o != key]
+RESET_OPTIONS = ("scenario_index", "cart_x_m")
+
+
+def _check_options(options: dict[str, Any] | None, allowed: tuple[str, ...] = RESET_OPTIONS
+                   ) -> None:
+    unknown = [o for o in (options or {}) if o not in allowed]
     if unknown:
         raise ValueError(f"reset option {unknown[0]!r} is not allowed: allowed options are "
-                         f"[{key!r}]")
+                         f"{list(allowed)}")
+
+
+def _option(options: dict[str, Any] | None, key: str, k: int, kind: str = "i"
+            ) -> np.ndarray | None:
+    """Reset option ``key`` as ``k`` values (integers for ``kind='i'``, floats for 'f')."""
+    if not options or key not in options:
+        return None
     v = np.atleast_1d(np.asarray(options[key]))
-    if v.dtype.kind not in "iu":
+    if kind == "i" and v.dtype.kind not in "iu":
         raise ValueError(f"options[{key!r}] = {options[key]!r} is not allowed: must be integers")
+    if kind == "f" and (v.dtype.kind not in "iuf" or not np.all(np.isfinite(v))):
+        raise ValueError(f"options[{key!r}] = {options[key]!r} is not allowed: finite numbers")
     if v.size == 1:
-        v = np.full(k, int(v[0]))
+        v = np.full(k, v[0])
     if v.size != k:
         raise ValueError(f"options[{key!r}] has {v.size} entries, need {k}")
-    return v.astype(int)
+    return v.astype(int if kind == "i" else float)
 
 
 class LandingEnv(SingleEnv):
@@ -476,9 +593,10 @@ class LandingEnv(SingleEnv):
 
     ## Action Space
     ``Box(-1, 1, (1,), float32)``. ``action_mode="speed"`` (default): the cart speed command,
-    mapped linearly to ``control.speed_range_mps`` (-5 to 35 m/s) and tracked by a PI loop
-    (``kp_Nspm`` 40, ``ki_Npm`` 20, run at the control rate, anti-windup) whose force is
-    clipped to ``control.force_limit_N`` (60 N). ``action_mode="force"``: the motor force as a
+    mapped linearly to ``control.speed_range_mps`` (-10 to 45 m/s) and tracked by a PI loop
+    (``kp_Nspm`` 60, ``ki_Npm`` 30, run at the control rate, anti-windup) whose force is
+    clipped to ``control.force_limit_N`` (180 N, the motor's peak rating: the landing is a
+    short burst; the papers' take-offs push the 60 N continuous rating). ``action_mode="force"``: the motor force as a
     fraction of that limit. Finite actions outside [-1, 1] are clipped; NaN, infinite or
     wrongly shaped actions raise ``ValueError``.
 
@@ -530,11 +648,13 @@ class LandingEnv(SingleEnv):
     the UAV from the scenario (``scenario=`` a name, a suite, ``random:SEED:N`` or
     ``default``, the training distribution of tasks.md section 4). With several scenarios a
     copy draws one per episode from its own stream (``options={"scenario_index": k}``
-    picks one). Steady wind, Dryden turbulence and sensor noise come from the scenario.
+    picks one; ``{"cart_x_m": x}`` starts the cart elsewhere on the track). Steady wind,
+    Dryden turbulence and sensor noise come from the scenario. The reset ``info`` holds the
+    calm-air touchdown prediction (``calm_touchdown_x_m``, ``calm_touchdown_time_s``).
 
     ## Episode End
-    Termination: success when the UAV is captured and the cart's speed is below
-    ``success_speed_mps`` (0.2 m/s); failure (``failure_reason``) when P passes the platform
+    Termination: success when the UAV is captured and both the cart's speed and the UAV's
+    speed relative to it are below ``success_speed_mps`` (0.2 m/s); failure (``failure_reason``) when P passes the platform
     plane outside the platform (``missed_platform``), the UAV reaches the track
     (``hit_track``), a support box touches the rails (``box_contact``), the cart passes a
     track end (``track_end``) or the capture force exceeds the structural limit

@@ -17,7 +17,7 @@ from gymnasium import spaces
 from envs import rng as rngs
 from envs.config import ConfigError, as_dict, field_range
 from envs.faces import BatchVectorEnv, SingleEnv, check_actions
-from envs.landing import _option, load_config
+from envs.landing import _check_options, _option, load_config
 from envs.physics import LauncherSim, Phase, load_params, rest_state
 from envs.physics import quantities as qty
 
@@ -151,6 +151,7 @@ class TakeoffTask:
         keys = self.keys[idx]
         u = rngs.uniform(rngs.derive(keys, 2), np.zeros(idx.size, dtype=np.uint64),
                          len(CONTEXT_NAMES) + 1)
+        _check_options(options, ("scenario_index",))
         pick = _option(options, "scenario_index", idx.size)
         if self.contexts is None:
             if pick is not None:

@@ -79,3 +79,81 @@ def paper_figures(cases: Mapping[str, Any], out: Path, title: str = "") -> list[
         _save(fig, out / "vibration.png")
         written.append(out / "vibration.png")
     return written
+
+
+def evaluation_figures(histories: Mapping[tuple[str, str], Any], out: Path) -> list[Path]:
+    """Landing evaluation plots: force at touchdown, touchdown distributions, trajectories."""
+    import numpy as np
+
+    out = Path(out)
+    written = []
+    suites = list(dict.fromkeys(s for _, s in histories))
+    for suite in suites:
+        items = [(p, histories[(p, s)]) for p, s in histories if s == suite]
+        tag = suite.replace(":", "_")
+        # reaction force around touchdown, first episodes of each policy
+        fig, ax = plt.subplots(figsize=(6.4, 4.0))
+        for p, (rows, h) in items:
+            for j in range(min(3, len(rows))):
+                t_td = rows[j]["time_to_capture_s"]
+                if t_td is None or t_td != t_td:
+                    continue
+                keep = (h["t"] >= t_td - 0.1) & (h["t"] <= t_td + 0.5)
+                ax.plot(h["t"][keep] - t_td, h["force"][keep, j], lw=1,
+                        label=p if j == 0 else None)
+        ax.set_xlabel("time from first contact [s]")
+        ax.set_ylabel("peak capture force per step [N]")
+        ax.set_title(f"reaction force at touchdown, {suite}")
+        ax.grid(alpha=0.3)
+        ax.legend()
+        _save(fig, out / f"force_{tag}.png")
+        written.append(out / f"force_{tag}.png")
+        # distributions of touchdown speed and offset
+        fig, axes = plt.subplots(1, 2, figsize=(9.6, 3.8))
+        for p, (rows, _h) in items:
+            sp = np.array([r["touchdown_rel_speed_along_mps"] for r in rows], dtype=float)
+            off = np.array([r["touchdown_offset_m"] for r in rows], dtype=float)
+            axes[0].hist(sp[np.isfinite(sp)], bins=20, alpha=0.5, label=p)
+            axes[1].hist(off[np.isfinite(off)], bins=20, alpha=0.5, label=p)
+        axes[0].set_xlabel("touchdown along-track relative speed [m/s]")
+        axes[1].set_xlabel("touchdown offset from the cart's centre of mass [m]")
+        for a in axes:
+            a.set_ylabel("episodes")
+            a.grid(alpha=0.3)
+        axes[0].legend()
+        fig.suptitle(suite)
+        _save(fig, out / f"touchdown_{tag}.png")
+        written.append(out / f"touchdown_{tag}.png")
+        # trajectories of cart and UAV, first episode of each policy
+        fig, axes = plt.subplots(2, 1, figsize=(6.4, 6.4), sharex=True)
+        for p, (_rows, h) in items:
+            line = axes[0].plot(h["t"], h["cart_x"][:, 0], label=f"{p}: cart")
+            axes[0].plot(h["t"], h["uav_x"][:, 0], ls="--", color=line[0].get_color(),
+                         label=f"{p}: UAV")
+            axes[1].plot(h["t"], h["cart_speed"][:, 0], color=line[0].get_color(), label=p)
+        axes[0].set_ylabel("along-track position [m]")
+        axes[1].set_ylabel("cart speed [m/s]")
+        axes[1].set_xlabel("t [s]")
+        for a in axes:
+            a.grid(alpha=0.3)
+        axes[0].legend(fontsize=7)
+        axes[0].set_title(f"first episode of {suite}")
+        _save(fig, out / f"trajectories_{tag}.png")
+        written.append(out / f"trajectories_{tag}.png")
+    return written
+
+
+def takeoff_figures(rows: list[dict[str, Any]], out: Path) -> list[Path]:
+    """Take-off evaluation: run to lift-off against the context, per policy."""
+    out = Path(out)
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    for p in dict.fromkeys(r["policy"] for r in rows):
+        mine = [r for r in rows if r["policy"] == p]
+        ax.scatter([r["return"] for r in mine], [r["liftoff_distance_m"] or float("nan")
+                                                 for r in mine], s=10, label=p)
+    ax.set_xlabel("return")
+    ax.set_ylabel("run to lift-off [m]")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    _save(fig, out / "takeoff.png")
+    return [out / "takeoff.png"]

@@ -14,12 +14,14 @@ track:
   end_margin_m: 40.0          # ... to end - margin (room to brake from 30 m/s)
   lateral_limit_m: 0.15       # ... and within this of the track axis (the platform is 0.37 m wide)
 
+motor_force_limit_N: 180.0    # the motor's peak rating (HIWIN LMC A6) for the landing's short bursts
+
 control:
   action_mode: speed          # speed: command mapped to speed_range_mps, PI loop; force: direct
-  speed_range_mps: [-5.0, 35.0]
-  kp_Nspm: 40.0               # PI speed loop, run at the control rate
-  ki_Npm: 20.0
-  force_limit_N: 60.0         # clip of the motor command (<= the motor's force limit)
+  speed_range_mps: [-10.0, 45.0]
+  kp_Nspm: 60.0               # PI speed loop, run at the control rate
+  ki_Npm: 30.0
+  force_limit_N: 180.0        # clip of the motor command (<= motor_force_limit_N)
 
 reward:
   align_position: 1.0         # per second: -w |along-track offset of P| / 30 m, weighted by closeness

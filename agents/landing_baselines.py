@@ -1,0 +1,284 @@
+"""Classical cart controllers for Landing-v0 (tasks.md section 6).
+
+All act on batches of observations with the ``predict(obs, state, episode_start,
+deterministic) -> (actions, state)`` interface of a trained SB3 model, and command the
+cart's speed (``action_mode="speed"``). Each keeps per-copy memory (its clock, filters,
+the moment of capture) that ``episode_start`` or :meth:`LandingController.reset` clears.
+
+``uncontrolled``
+    the papers' case: drive to the calm-air touchdown point (the prediction is in the
+    reset ``info``), wait there at rest with no feedback from the UAV; after capture brake
+    at a fixed rate.
+``follow``
+    keep the cart beneath the UAV's current along-track position, then brake at a fixed rate.
+``intercept``
+    the classical predictive controller: filters the relative position and velocity,
+    predicts the time to touchdown from the UAV's height, climb rate and vertical
+    acceleration, closes the along-track offset before then while matching the UAV's speed,
+    and after capture brakes with the deceleration the track left allows.
+``oracle``
+    not deployable: the physical floor. Its plan is the UAV's own flight with the episode's
+    gusts (``LandingTask.replay_touchdown``): it tracks the line that passes the touchdown
+    point at the touchdown time with the UAV's along-track speed, reading the true cart
+    state, and brakes as gently as the track allows.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from envs.landing import LandingConfig, decode, speed_action
+
+
+def _speed_loop_lag(config: LandingConfig) -> float:
+    """Time constant of the PI speed loop on the free cart: mass / kp."""
+    import warnings
+
+    from envs.physics import load_params
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        m = load_params(config.physics).cart.mass_kg
+    return m / max(config.control.kp_Nspm, 1e-6)
+
+
+class LandingController:
+    """Shared machinery: per-copy clock and capture memory, speed-command output."""
+
+    name = "controller"
+    needs: tuple[str, ...] = ()  #: privileged inputs: "calm" (reset info), "task" (oracle)
+
+    def __init__(self, config: LandingConfig, num_envs: int):
+        if config.control.action_mode != "speed":
+            raise ValueError(f"{self.name} commands the cart speed: the environment must use "
+                             f"action_mode='speed', not {config.control.action_mode!r}")
+        self.cfg = config
+        self.n = num_envs
+        self.dt = config.control_period_s
+        self.t = np.zeros(num_envs)
+        self.t_capture = np.full(num_envs, np.nan)
+        self.v_capture = np.zeros(num_envs)
+
+    def reset(self, idx: Any, info: dict[str, np.ndarray] | None = None) -> None:
+        """Forget copies ``idx`` (a new episode); ``info``: the reset info of those copies."""
+        self.t[idx] = 0.0
+        self.t_capture[idx] = np.nan
+        self.v_capture[idx] = 0.0
+
+    def predict(self, observation: np.ndarray, state: Any = None,
+                episode_start: np.ndarray | None = None, deterministic: bool = True
+                ) -> tuple[np.ndarray, Any]:
+        obs = np.atleast_2d(np.asarray(observation, dtype=np.float64))
+        if obs.shape[0] != self.n:
+            raise ValueError(f"observation batch of {obs.shape[0]} is not allowed: this "
+                             f"{self.name} controller was built for {self.n} copies")
+        if episode_start is not None and np.any(episode_start):
+            self.reset(np.flatnonzero(episode_start))
+        o = decode(obs)
+        captured = o["contact"] > 0.5
+        new = captured & np.isnan(self.t_capture)
+        self.t_capture[new] = self.t[new]
+        self.v_capture[new] = o["cart_speed_mps"][new]
+        v = self.command(o, captured)
+        self.t += self.dt
+        return speed_action(v, self.cfg.control).astype(np.float32), None
+
+    def command(self, o: dict[str, np.ndarray], captured: np.ndarray) -> np.ndarray:
+        """The speed command per copy (to implement)."""
+        raise NotImplementedError
+
+    def cart_x(self, o: dict[str, np.ndarray]) -> np.ndarray:
+        """Cart position along the track (``f``) from the observed track left."""
+        return self.cfg.track.end_x - o["track_left_m"]
+
+    def brake_fixed(self, rate_mps2: float = 5.0) -> np.ndarray:
+        """Speed that falls at a fixed rate from the speed at capture."""
+        since = np.where(np.isnan(self.t_capture), 0.0, self.t - self.t_capture)
+        v = np.abs(self.v_capture) - rate_mps2 * since
+        return np.sign(self.v_capture) * np.maximum(v, 0.0)
+
+    def brake_to_track(self, o: dict[str, np.ndarray], margin_m: float = 5.0,
+                       lo: float = 1.0, hi: float = 15.0) -> np.ndarray:
+        """Speed one step on along the deceleration that stops the cart before the end."""
+        v = o["cart_speed_mps"]
+        room = np.maximum(o["track_left_m"] - margin_m, 1.0)
+        decel = np.clip(v * v / (2.0 * room), lo, hi)
+        return np.sign(v) * np.maximum(np.abs(v) - decel * self.dt * 2.0, 0.0)
+
+
+class Uncontrolled(LandingController):
+    """Wait at rest beneath the calm-air touchdown point; brake at a fixed rate after capture.
+
+    As in P2 the cart is placed there before the episode (``start_beneath``: the evaluation
+    starts the cart at the calm-air touchdown point); started elsewhere it drives there.
+    """
+
+    name = "uncontrolled"
+    needs = ("calm",)
+    start_beneath = True
+
+    def __init__(self, config: LandingConfig, num_envs: int, approach_decel: float = 12.0,
+                 v_max: float = 30.0):
+        super().__init__(config, num_envs)
+        self.target = np.zeros(num_envs)
+        self.approach_decel, self.v_max = approach_decel, v_max
+
+    def reset(self, idx: Any, info: dict[str, np.ndarray] | None = None) -> None:
+        super().reset(idx, info)
+        if info is not None:
+            self.target[idx] = info["calm_touchdown_x_m"]
+
+    def command(self, o: dict[str, np.ndarray], captured: np.ndarray) -> np.ndarray:
+        d = self.target - self.cart_x(o)
+        go = np.sign(d) * np.minimum(self.v_max, np.sqrt(2.0 * self.approach_decel * np.abs(d)))
+        return np.where(captured, self.brake_fixed(), go)
+
+
+class Follow(LandingController):
+    """Stay beneath the UAV's current along-track position; brake at a fixed rate after."""
+
+    name = "follow"
+
+    def __init__(self, config: LandingConfig, num_envs: int, gain: float = 2.0):
+        super().__init__(config, num_envs)
+        self.gain = gain
+
+    def command(self, o: dict[str, np.ndarray], captured: np.ndarray) -> np.ndarray:
+        v_uav = o["cart_speed_mps"] + o["rel_vx_mps"]
+        return np.where(captured, self.brake_fixed(), v_uav + self.gain * o["rel_x_m"])
+
+
+class Intercept(LandingController):
+    """Predict the touchdown, arrive there matching the UAV's speed, brake to the track left.
+
+    Guidance: with ``T`` the predicted time to touchdown, ``e`` the along-track offset of the
+    UAV's contact point from the platform centre, ``de`` the relative speed and ``a_t`` the
+    UAV's along-track acceleration, the minimum-effort acceleration that brings both ``e``
+    and ``de`` to zero at ``T`` is ``u = 6 e / T^2 + 4 de / T + a_t`` (the zero-effort-miss /
+    zero-effort-velocity law). It is turned into a speed command through the speed loop's
+    response time, kept within the braking distance of both track ends, and ``T`` comes from
+    ``h + climb t + a_z t^2 / 2 = 0`` with filtered height, climb rate and vertical
+    acceleration (first-order filters against sensor noise).
+    """
+
+    name = "intercept"
+
+    def __init__(self, config: LandingConfig, num_envs: int, smoothing: float = 0.6,
+                 t_min_s: float = 0.12, accel_max: float = 80.0, brake_decel: float = 40.0):
+        super().__init__(config, num_envs)
+        self.smoothing, self.t_min = smoothing, t_min_s
+        self.accel_max, self.brake_decel = accel_max, brake_decel
+        self.t_resp = _speed_loop_lag(config)
+        self.est = np.full((4, num_envs), np.nan)  # dx, dvx, height, climb (filtered)
+        self.v_uav = np.full(num_envs, np.nan)
+        self.az = np.zeros(num_envs)
+        self.ax = np.zeros(num_envs)
+
+    def reset(self, idx: Any, info: dict[str, np.ndarray] | None = None) -> None:
+        super().reset(idx, info)
+        self.est[:, idx] = np.nan
+        self.v_uav[idx] = np.nan
+        self.az[idx] = 0.0
+        self.ax[idx] = 0.0
+
+    def time_to_touchdown(self, h: np.ndarray, climb: np.ndarray, az: np.ndarray) -> np.ndarray:
+        """Smallest positive root of ``h + climb t + az t^2 / 2`` (linear when it has none)."""
+        acc = np.minimum(az, 0.0)
+        disc = climb * climb - 2.0 * acc * h
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t_quad = np.where(acc < -1e-6, (climb + np.sqrt(np.maximum(disc, 0.0))) / -acc,
+                              np.inf)
+        t_lin = np.where(climb < -0.05, h / np.maximum(-climb, 0.05), 30.0)
+        t = np.where(np.isfinite(t_quad) & (disc >= 0.0), np.minimum(t_quad, t_lin), t_lin)
+        return np.clip(t, self.t_min, 30.0)
+
+    def estimate(self, o: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+        """Filtered ``(e, de, a_t, t_go)`` from the observations."""
+        z = np.stack([o["rel_x_m"], o["rel_vx_mps"], o["rel_z_m"], o["rel_vz_mps"]])
+        v_cart = o["cart_speed_mps"]
+        fresh = np.isnan(self.est[0])
+        prev = np.where(fresh, z, self.est)
+        pred = prev.copy()
+        pred[0] += prev[1] * self.dt
+        pred[2] += prev[3] * self.dt
+        a = self.smoothing
+        est = np.where(fresh, z, a * z + (1.0 - a) * pred)
+        v_uav = v_cart + est[1]
+        prev_v = np.where(np.isnan(self.v_uav), v_uav, self.v_uav)
+        self.az = np.where(fresh, 0.0, 0.7 * self.az + 0.3 * (est[3] - prev[3]) / self.dt)
+        self.ax = np.where(fresh, 0.0, 0.9 * self.ax + 0.1 * (v_uav - prev_v) / self.dt)
+        self.est, self.v_uav = est, v_uav
+        e, de, h, climb = est
+        return e, de, self.ax, self.time_to_touchdown(np.maximum(h, 0.0), climb, self.az)
+
+    def guide(self, e: np.ndarray, de: np.ndarray, a_t: np.ndarray, t_go: np.ndarray,
+              x: np.ndarray, v_cart: np.ndarray) -> np.ndarray:
+        """Speed command of the zero-effort-miss/velocity law, within the track's limits."""
+        t_go = np.maximum(t_go, self.t_min)
+        u = np.clip(6.0 * e / t_go**2 + 4.0 * de / t_go + a_t, -self.accel_max, self.accel_max)
+        v = v_cart + u * self.t_resp
+        tr = self.cfg.track
+        room_fwd = np.maximum(tr.end_x - 2.0 - x, 0.0)
+        room_back = np.maximum(x - tr.begin_x - 2.0, 0.0)
+        return np.clip(v, -np.sqrt(2 * self.brake_decel * room_back),
+                       np.sqrt(2 * self.brake_decel * room_fwd))
+
+    def command(self, o: dict[str, np.ndarray], captured: np.ndarray) -> np.ndarray:
+        e, de, a_t, t_go = self.estimate(o)
+        v = self.guide(e, de, a_t, t_go, self.cart_x(o), o["cart_speed_mps"])
+        return np.where(captured, self.brake_to_track(o), v)
+
+
+class Oracle(Intercept):
+    """The intercept law fed with the truth: the physical floor, not deployable.
+
+    Its plan is the UAV's own flight with the episode's gusts
+    (``LandingTask.replay_touchdown``): the exact touchdown time. Its inputs are the true
+    state (no sensor noise, no delay): the contact point's offset from the platform centre,
+    the relative speed, the UAV's acceleration. It then flies the same guidance law as
+    ``intercept`` and brakes as gently as the track allows.
+    """
+
+    name = "oracle"
+    needs = ("task",)
+
+    def __init__(self, config: LandingConfig, num_envs: int, **kw: Any):
+        super().__init__(config, num_envs, **kw)
+        self.t_td = np.full(num_envs, np.nan)
+        self.task: Any = None
+
+    def bind(self, task: Any) -> None:
+        """The environment's task: the oracle reads the true state and plans from it."""
+        if task.num_envs != self.n:
+            raise ValueError("oracle: the task's batch size differs from the controller's")
+        self.task = task
+
+    def reset(self, idx: Any, info: dict[str, np.ndarray] | None = None) -> None:
+        super().reset(idx, info)
+        if self.task is None:
+            raise RuntimeError("oracle: call bind(task) before reset (it needs the UAV's "
+                               "exact flight)")
+        idx = np.atleast_1d(np.arange(self.n)[idx])
+        self.t_td[idx] = self.task.replay_touchdown(idx)["time_s"]
+
+    def estimate(self, o: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+        raw = self.task._raw_obs(None)  # noise-free, undelayed
+        v_cart = raw[10]
+        v_uav = v_cart + raw[3]
+        prev_v = np.where(np.isnan(self.v_uav), v_uav, self.v_uav)
+        self.ax = np.where(np.isnan(self.v_uav), 0.0, (v_uav - prev_v) / self.dt)
+        self.v_uav = v_uav
+        t_go = np.where(np.isnan(self.t_td), 30.0, self.t_td - self.t)
+        return raw[0], raw[3], self.ax, t_go
+
+    def command(self, o: dict[str, np.ndarray], captured: np.ndarray) -> np.ndarray:
+        y = self.task.sim.state
+        e, de, a_t, t_go = self.estimate(o)
+        v = self.guide(e, de, a_t, t_go, y[0], y[7])
+        o = dict(o, cart_speed_mps=y[7], track_left_m=self.cfg.track.end_x - y[0])
+        return np.where(captured, self.brake_to_track(o), v)
+
+
+BASELINES = {c.name: c for c in (Uncontrolled, Follow, Intercept, Oracle)}

@@ -1,0 +1,127 @@
+"""Policies by name: baselines, saved SB3 models, and the models shipped in the repository.
+
+A policy spec is a baseline name (``uncontrolled``, ``follow``, ``intercept``, ``oracle``
+for landing; ``optimizer`` for take-off), a path to a saved SB3 model (``.zip``), or
+``pretrained:NAME`` for ``agents/pretrained/NAME.zip``. Every policy here answers
+``predict(obs, state, episode_start, deterministic) -> (actions, state)`` on a batch and
+``reset(idx, info)`` when copies start a new episode.
+
+A saved model travels with two files beside it (written by ``training.train``):
+``NAME.json`` (algorithm, environment id, observation and action shapes) and
+``NAME.norm.npz`` (the observation normaliser's mean, variance, clip and epsilon, as plain
+arrays). Loading checks the environment id against the task it is asked to drive.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+PRETRAINED = Path(__file__).resolve().parent / "pretrained"
+LANDING_BASELINES = ("uncontrolled", "follow", "intercept", "oracle")
+TAKEOFF_BASELINES = ("optimizer",)
+
+
+class PolicyError(ValueError):
+    """A policy spec or model file that cannot be used."""
+
+
+class Normalizer:
+    """Observation normalisation as SB3's ``VecNormalize`` does it, from plain arrays."""
+
+    def __init__(self, mean: np.ndarray, var: np.ndarray, clip: float, epsilon: float):
+        self.mean, self.var = np.asarray(mean, np.float64), np.asarray(var, np.float64)
+        self.clip, self.epsilon = float(clip), float(epsilon)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Normalizer:
+        with np.load(path, allow_pickle=False) as z:
+            return cls(z["mean"], z["var"], float(z["clip_obs"]), float(z["epsilon"]))
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        out = (obs - self.mean) / np.sqrt(self.var + self.epsilon)
+        return np.clip(out, -self.clip, self.clip).astype(np.float32)
+
+
+class SB3Policy:
+    """A saved SB3 model (PPO or SAC) with its observation normaliser, deterministic."""
+
+    needs: tuple[str, ...] = ()
+
+    def __init__(self, path: str | Path, env_id: str, name: str | None = None):
+        path = Path(path)
+        if not path.is_file():
+            raise PolicyError(f"policy model file {str(path)!r} does not exist")
+        meta_path = path.with_suffix(".json")
+        if not meta_path.is_file():
+            raise PolicyError(f"policy {str(path)!r}: its metadata {meta_path.name} is missing "
+                              "(models are saved by training.train)")
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+        if meta.get("env_id") != env_id:
+            raise PolicyError(f"policy {str(path)!r} was trained for {meta.get('env_id')!r} and "
+                              f"cannot drive {env_id!r}")
+        from stable_baselines3 import PPO, SAC
+
+        algo = {"ppo": PPO, "sac": SAC}.get(str(meta.get("algo")).lower())
+        if algo is None:
+            raise PolicyError(f"policy {str(path)!r}: unknown algorithm {meta.get('algo')!r}")
+        self.model = algo.load(str(path), device="cpu")
+        norm = path.with_suffix(".norm.npz")
+        self.normalizer = Normalizer.load(norm) if norm.is_file() else None
+        self.name = name or path.stem
+        self.meta = meta
+
+    def reset(self, idx: Any, info: dict[str, np.ndarray] | None = None) -> None:
+        """Stateless: nothing to forget."""
+
+    def predict(self, observation: np.ndarray, state: Any = None,
+                episode_start: np.ndarray | None = None, deterministic: bool = True
+                ) -> tuple[np.ndarray, Any]:
+        obs = np.asarray(observation, dtype=np.float64)
+        if self.normalizer is not None:
+            obs = self.normalizer(obs)
+        action, _ = self.model.predict(obs.astype(np.float32), deterministic=deterministic)
+        return action, None
+
+
+def resolve_model_path(spec: str) -> Path:
+    """The ``.zip`` behind ``pretrained:NAME`` or a path."""
+    if spec.startswith("pretrained:"):
+        name = spec.split(":", 1)[1]
+        names = sorted(p.stem for p in PRETRAINED.glob("*.zip"))
+        if name not in names:
+            hint = difflib.get_close_matches(name, names, n=1)
+            extra = f" Did you mean {hint[0]!r}?" if hint else ""
+            raise PolicyError(f"policy {spec!r} is not allowed: the shipped models are "
+                              f"{['pretrained:' + n for n in names]}.{extra}")
+        return PRETRAINED / f"{name}.zip"
+    return Path(spec)
+
+
+def make_policy(spec: str, task: Any, env_id: str) -> Any:
+    """A batched policy for ``task`` (a ``LandingTask`` or ``TakeoffTask``)."""
+    if env_id == "MagLaunch/Landing-v0":
+        from agents.landing_baselines import BASELINES
+
+        if spec in BASELINES:
+            policy = BASELINES[spec](task.cfg, task.num_envs)
+            if "task" in policy.needs:
+                policy.bind(task)
+            return policy
+        allowed = LANDING_BASELINES
+    else:
+        if spec == "optimizer":
+            from agents.takeoff_optimizer import TakeoffOptimizer
+
+            return TakeoffOptimizer(task.cfg)
+        allowed = TAKEOFF_BASELINES
+    if spec.endswith(".zip") or spec.startswith("pretrained:"):
+        return SB3Policy(resolve_model_path(spec), env_id, name=spec)
+    hint = difflib.get_close_matches(spec, list(allowed), n=1)
+    extra = f" Did you mean {hint[0]!r}?" if hint else ""
+    raise PolicyError(f"policy {spec!r} is not allowed for {env_id}: choose a baseline "
+                      f"{list(allowed)}, a saved model '.zip' or 'pretrained:NAME'.{extra}")

@@ -1,0 +1,259 @@
+"""Evaluate baselines and trained policies on scripted scenarios, all copies in one batch.
+
+``python -m evaluation.evaluate --env landing|takeoff --policies P1,P2,... --suite SUITE
+[--episodes-per-scenario K] [--seed S] --out DIR``
+
+A policy is a baseline (landing: ``uncontrolled``, ``follow``, ``intercept``, ``oracle``;
+take-off: ``optimizer``), a saved SB3 model (``.zip``) or ``pretrained:NAME``. A SUITE is a
+suite or scenario name or ``random:SEED:N``; several, comma-separated, are evaluated one
+after the other. For every policy and suite, one batch runs every scenario ``K`` times:
+copy ``j`` plays scenario ``j // K`` with seed ``S + j``, so all policies meet the same
+episodes (same gusts and sensor noise).
+
+Writes ``DIR/episodes.csv`` (one row per episode: policy, suite, scenario, seed and the
+tasks.md section 5 metrics), ``DIR/summary.json`` (``{"policies": {NAME: {"episodes": n,
+"success_rate": x, METRIC: {"mean", "p50", "p95", "max", "cvar90"}}}}`` over all suites,
+and the same per suite under ``"suites"``), ``DIR/report.md`` (a table per suite) and plots.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from evaluation.io import atomic_write, write_csv, write_json
+
+LANDING_METRICS = ("peak_reaction_force_N", "touchdown_rel_speed_mps",
+                   "touchdown_rel_speed_along_mps", "touchdown_sink_rate_mps",
+                   "touchdown_offset_m", "min_support_gap_mm", "max_cart_pitch_rad",
+                   "track_used_m", "motor_energy_J", "time_to_capture_s", "return")
+TAKEOFF_METRICS = ("liftoff_time_s", "liftoff_speed_mps", "liftoff_distance_m",
+                   "peak_load_factor", "min_clearance_m", "decision_time_s", "return")
+ENV_IDS = {"landing": "MagLaunch/Landing-v0", "takeoff": "MagLaunch/Takeoff-v0"}
+
+
+def stats(values: np.ndarray) -> dict[str, float | None]:
+    """mean, p50, p95, max and CVaR of the worst 10 % (the largest values) of a metric."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return {k: None for k in ("mean", "p50", "p95", "max", "cvar90")}
+    worst = np.sort(v)[-max(1, math.ceil(0.1 * v.size)):]
+    return {"mean": float(v.mean()), "p50": float(np.percentile(v, 50)),
+            "p95": float(np.percentile(v, 95)), "max": float(v.max()),
+            "cvar90": float(worst.mean())}
+
+
+def run_landing(spec: Any, suite: str, episodes: int, seed: int,
+                config: dict[str, Any] | None = None, history: bool = False
+                ) -> tuple[list[dict[str, Any]], dict[str, np.ndarray] | None]:
+    """All episodes of ``suite`` for policy ``spec`` (a name or a policy) in one batch."""
+    from agents.policies import make_policy
+    from envs.landing import LandingTask
+    from envs.physics import quantities as qty
+
+    probe = LandingTask(1, suite, config)
+    k = len(probe.scenarios)
+    n = k * episodes
+    task = LandingTask(n, suite, config)
+    policy = make_policy(spec, task, ENV_IDS["landing"]) if isinstance(spec, str) else spec
+    name = spec if isinstance(spec, str) else getattr(spec, "name", "policy")
+    idx = np.arange(n)
+    options: dict[str, Any] = {"scenario_index": idx // episodes}
+    if getattr(policy, "start_beneath", False):  # the papers' case: the cart waits beneath
+        options["cart_x_m"] = task.scenarios.touchdown_x_m[idx // episodes]
+    obs = task.reset(idx, [seed + j for j in range(n)], options)
+    policy.reset(idx, task.reset_info(idx))
+    done = np.zeros(n, dtype=bool)
+    metrics: dict[str, np.ndarray] = {}
+    hist: dict[str, list[np.ndarray]] = {k: [] for k in (
+        "t", "cart_x", "uav_x", "uav_height", "cart_speed", "uav_speed", "force")}
+    steps = int(round(task.cfg.time_limit_s / task.dt)) + 1
+    for _ in range(steps):
+        action, _ = policy.predict(obs, deterministic=True)
+        obs, _, term, trunc, _ = task.step(action)
+        if history:
+            y = task.sim.state
+            hist["t"].append(task.steps * task.dt)
+            hist["cart_x"].append(y[0].copy())
+            hist["uav_x"].append(qty.uav_reference_f(y, task.sim.model)[0].copy())
+            hist["uav_height"].append(-y[15].copy())
+            hist["cart_speed"].append(y[7].copy())
+            hist["uav_speed"].append(qty.uav_speed_mps(y))
+            hist["force"].append(task.sim.events.step_peak_reaction_force_N.copy())
+        ended = (term | trunc) & ~done
+        if ended.any():
+            e = np.flatnonzero(ended)
+            m = task.episode_metrics(e)
+            for key, v in m.items():
+                if key not in metrics:
+                    metrics[key] = np.empty(n, dtype=v.dtype) if v.dtype != object else \
+                        np.empty(n, dtype=object)
+                metrics[key][e] = v
+            done |= ended
+        if done.all():
+            break
+    if not done.all():  # pragma: no cover - the time limit ends every episode
+        raise RuntimeError("evaluation: some episodes did not end within the time limit")
+    rows = []
+    for j in range(n):
+        row = {"policy": name, "suite": suite, "scenario": metrics["scenario"][j],
+               "seed": seed + j}
+        for key in ("success", "failure_reason", "captured", *LANDING_METRICS,
+                    "episode_length_s"):
+            row[key] = _py(metrics[key][j])
+        rows.append(row)
+    out_hist = {key: np.array(v) for key, v in hist.items()} if history else None
+    return rows, out_hist
+
+
+def run_takeoff(spec: Any, suite: str, episodes: int, seed: int,
+                config: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+    """All take-off contexts of ``suite`` for policy ``spec`` (a name or policy), one batch."""
+    from agents.policies import make_policy
+    from envs.takeoff import TakeoffTask
+
+    probe = TakeoffTask(1, suite, config)
+    k = 1 if probe.contexts is None else len(probe.contexts)
+    n = k * episodes
+    task = TakeoffTask(n, suite, config)
+    policy = make_policy(spec, task, ENV_IDS["takeoff"]) if isinstance(spec, str) else spec
+    name = spec if isinstance(spec, str) else getattr(spec, "name", "policy")
+    idx = np.arange(n)
+    opts = None if probe.contexts is None else {"scenario_index": idx // episodes}
+    obs = task.reset(idx, [seed + j for j in range(n)], opts)
+    policy.reset(idx, None)
+    t0 = time.perf_counter()
+    action, _ = policy.predict(obs, deterministic=True)
+    decision = (time.perf_counter() - t0) / n
+    task.step(action)
+    m = task.episode_metrics(idx)
+    rows = []
+    for j in range(n):
+        row = {"policy": name, "suite": suite, "scenario": m["scenario"][j], "seed": seed + j,
+               "decision_time_s": decision}
+        for key in ("success", "failure_reason", *TAKEOFF_METRICS[:-2], "return",
+                    "thrust_N", "pitch_rad", "motor_force_N"):
+            row[key] = _py(m[key][j])
+        rows.append(row)
+    return rows
+
+
+def _py(v: Any) -> Any:
+    if isinstance(v, np.generic):
+        v = v.item()
+    return v
+
+
+def summarise(rows: list[dict[str, Any]], metrics: tuple[str, ...]) -> dict[str, Any]:
+    """``{"policies": {NAME: {...}}}`` over ``rows``."""
+    out: dict[str, Any] = {}
+    for name in dict.fromkeys(r["policy"] for r in rows):
+        mine = [r for r in rows if r["policy"] == name]
+        entry: dict[str, Any] = {"episodes": len(mine),
+                                 "success_rate": float(np.mean([bool(r["success"]) for r in mine]))}
+        if "captured" in mine[0]:
+            entry["capture_rate"] = float(np.mean([bool(r["captured"]) for r in mine]))
+        for metric in metrics:
+            vals = np.array([np.nan if r.get(metric) is None else r[metric] for r in mine],
+                            dtype=float)
+            entry[metric] = stats(vals)
+        out[name] = entry
+    return {"policies": out}
+
+
+def report(summary: dict[str, Any], suites: list[str], metrics: tuple[str, ...]) -> str:
+    """Markdown: one table per suite, a row per policy."""
+    show = [m for m in ("peak_reaction_force_N", "touchdown_rel_speed_along_mps",
+                        "touchdown_offset_m", "touchdown_sink_rate_mps", "motor_energy_J",
+                        "liftoff_distance_m", "peak_load_factor", "return",
+                        "decision_time_s") if m in metrics]
+    lines = ["# Evaluation", ""]
+    for suite in suites:
+        pol = summary["suites"][suite]["policies"]
+        lines += [f"## {suite}", "", "| policy | episodes | success | capture | " +
+                  " | ".join(f"{m} p95" for m in show) + " |",
+                  "|---" * (4 + len(show)) + "|"]
+        for name, e in pol.items():
+            cap = e.get("capture_rate")
+            cells = [name, str(e["episodes"]), f"{e['success_rate']:.3f}",
+                     "" if cap is None else f"{cap:.3f}"]
+            for m in show:
+                p95 = e[m]["p95"]
+                cells.append("" if p95 is None else f"{p95:.4g}")
+            lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point."""
+    ap = argparse.ArgumentParser(prog="python -m evaluation.evaluate",
+                                 description=__doc__.splitlines()[0])
+    ap.add_argument("--env", required=True, choices=sorted(ENV_IDS))
+    ap.add_argument("--policies", required=True, help="comma-separated policies")
+    ap.add_argument("--suite", required=True, help="suite, scenario or random:SEED:N "
+                    "(comma-separated for several)")
+    ap.add_argument("--episodes-per-scenario", type=int, default=None,
+                    help="episodes per scenario (default 1 for random:SEED:N, else 10)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", required=True, type=Path)
+    args = ap.parse_args(argv)
+    policies = [p.strip() for p in args.policies.split(",") if p.strip()]
+    suites = [s.strip() for s in args.suite.split(",") if s.strip()]
+    if not policies:
+        ap.error("--policies is empty")
+    if args.episodes_per_scenario is not None and args.episodes_per_scenario < 1:
+        ap.error(f"--episodes-per-scenario = {args.episodes_per_scenario} is not allowed: >= 1")
+    from agents.policies import PolicyError
+    from envs.config import ConfigError
+
+    metrics = LANDING_METRICS if args.env == "landing" else TAKEOFF_METRICS
+    rows: list[dict[str, Any]] = []
+    histories: dict[tuple[str, str], Any] = {}
+    t0 = time.perf_counter()
+    try:
+        for suite in suites:
+            eps = args.episodes_per_scenario or (1 if suite.startswith("random:") else 10)
+            for p in policies:
+                t1 = time.perf_counter()
+                if args.env == "landing":
+                    r, h = run_landing(p, suite, eps, args.seed, history=True)
+                    histories[(p, suite)] = (r, h)
+                else:
+                    r = run_takeoff(p, suite, eps, args.seed)
+                rows += r
+                print(f"{suite:>16} {p:>24}: {len(r)} episodes in "
+                      f"{time.perf_counter() - t1:.1f} s", flush=True)
+    except (PolicyError, ConfigError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    summary = summarise(rows, metrics)
+    summary["suites"] = {s: summarise([r for r in rows if r["suite"] == s], metrics)
+                         for s in suites}
+    out = args.out
+    cols = list(rows[0])
+    write_csv(out / "episodes.csv", cols, ([r[c] for c in cols] for r in rows))
+    write_json(out / "summary.json", summary)
+    text = report(summary, suites, metrics)
+    atomic_write(out / "report.md", lambda fh: fh.write(text + "\n"))
+    from evaluation import plots
+
+    if args.env == "landing":
+        plots.evaluation_figures(histories, out)
+    else:
+        plots.takeoff_figures(rows, out)
+    print(text)
+    print(f"wrote {out}/episodes.csv, summary.json, report.md and plots in "
+          f"{time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,102 @@
+"""Training configuration: YAML into typed dataclasses, unknown keys rejected.
+
+Algorithm hyperparameters (``algo_kwargs``, ``policy``) are kept apart from the environment
+(``env``). Example: ``configs/landing_ppo.yaml``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from envs.config import ConfigError, as_dict, build, field_range, read_yaml
+
+PPO_KEYS = ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
+            "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "target_kl")
+SAC_KEYS = ("learning_rate", "buffer_size", "learning_starts", "batch_size", "tau", "gamma",
+            "train_freq", "gradient_steps", "ent_coef", "target_update_interval",
+            "target_entropy")
+
+
+@dataclass(frozen=True)
+class EnvSection:
+    """Which environment, how many copies, and its keyword arguments."""
+
+    id: Literal["MagLaunch/Landing-v0", "MagLaunch/Takeoff-v0"] = "MagLaunch/Landing-v0"
+    num_envs: int = field_range(1, 65536, default=1024)
+    kwargs: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class NormalizeSection:
+    """SB3 ``VecNormalize`` settings (statistics saved as plain arrays)."""
+
+    obs: bool = True
+    reward: bool = True
+    clip_obs: float = field_range(0.1, 1e6, default=10.0)
+    clip_reward: float = field_range(0.1, 1e6, default=10.0)
+
+
+@dataclass(frozen=True)
+class PolicySection:
+    """Network of the policy (and critic)."""
+
+    net_arch: tuple[int, ...] = (64, 64)
+    activation: Literal["tanh", "relu"] = "tanh"
+    log_std_init: float | None = field_range(-5.0, 2.0, default=None)
+
+
+@dataclass(frozen=True)
+class EvalSection:
+    """Periodic evaluation that picks ``best_model.zip``."""
+
+    every: int = field_range(1, 10**10, default=100_000)
+    scenario: str = "random:123:64"
+    episodes_per_scenario: int = field_range(1, 1000, default=1)
+    seed: int = field_range(0, 2**31 - 1, default=10_000)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """A training run."""
+
+    algo: Literal["ppo", "sac"]
+    env: EnvSection = field(default_factory=EnvSection)
+    seed: int = field_range(0, 2**31 - 1, default=0)
+    total_timesteps: int = field_range(1, 10**11, default=200_000)
+    checkpoint_every: int = field_range(1, 10**11, default=100_000)
+    normalize: NormalizeSection = field(default_factory=NormalizeSection)
+    policy: PolicySection = field(default_factory=PolicySection)
+    algo_kwargs: dict[str, Any] = field(default_factory=dict)
+    eval: EvalSection = field(default_factory=EvalSection)
+    torch_threads: int = field_range(1, 64, default=1)
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        allowed = PPO_KEYS if self.algo == "ppo" else SAC_KEYS
+        for key in self.algo_kwargs:
+            if key not in allowed:
+                import difflib
+
+                hint = difflib.get_close_matches(key, list(allowed), n=1)
+                extra = f" Did you mean {hint[0]!r}?" if hint else ""
+                raise ConfigError(f"unknown config key algo_kwargs.{key!r} for {self.algo}: "
+                                  f"allowed keys are {list(allowed)}.{extra}")
+
+
+def load_train_config(path: str | Path, overrides: dict[str, Any] | None = None) -> TrainConfig:
+    """Read a training config (unknown keys fail) and apply command-line overrides."""
+    data = read_yaml(path)
+    for key, value in (overrides or {}).items():
+        node = data
+        parts = key.split(".")
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+        node[parts[-1]] = value
+    return build(TrainConfig, data, "")
+
+
+def to_dict(cfg: TrainConfig) -> dict[str, Any]:
+    """The resolved config as plain data (for ``config.yaml``)."""
+    return as_dict(cfg)

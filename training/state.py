@@ -1,0 +1,173 @@
+"""Exact training state as plain arrays: environments, normaliser, RNGs, replay buffer.
+
+A checkpoint must let a stopped run continue exactly as the uninterrupted run would have:
+besides the model (SB3's zip: parameters, optimiser, counters, last observation), that
+takes the batched task's state (every copy's physics state, phase, streams, episode
+accumulators), the observation and return normaliser, the global RNGs that SB3 draws from
+(torch for actions, NumPy for minibatches) and, for SAC, the replay buffer. All of it is
+stored with ``numpy.savez`` (``allow_pickle=False`` on load).
+"""
+
+from __future__ import annotations
+
+import json
+import random
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from envs.physics.model import PhysicsModel
+from envs.physics.params import BatchParams
+
+
+def _owners(task: Any) -> dict[str, Any]:
+    sim = task.sim
+    owners = {"task": task, "sim": sim, "modes": sim.modes, "events": sim.events}
+    for name in ("dryden", "noise"):
+        if hasattr(task, name):
+            owners[name] = getattr(task, name)
+    if hasattr(task, "dryden"):
+        owners["dryden_streams"] = task.dryden.streams
+    return owners
+
+
+_SCALARS = {"task": ("_hist_pos",), "sim": ("_lagging",)}
+
+
+def task_state(task: Any) -> dict[str, np.ndarray]:
+    """Every array of a batched task (and its simulator) by dotted name."""
+    out: dict[str, np.ndarray] = {}
+    for owner_name, owner in _owners(task).items():
+        for key, value in vars(owner).items():
+            if isinstance(value, np.ndarray) and value.dtype != object:
+                out[f"{owner_name}.{key}"] = value.copy()
+        for key in _SCALARS.get(owner_name, ()):
+            if hasattr(owner, key):
+                out[f"{owner_name}.{key}"] = np.asarray(getattr(owner, key))
+    bp = task.sim.model.params
+    for key in bp.per_copy:
+        out[f"params.{key}"] = np.asarray(bp.values[key]).copy()
+    if hasattr(task, "_wind"):
+        out["task._wind"] = np.asarray(task._wind).copy()
+    return out
+
+
+def load_task_state(task: Any, state: dict[str, np.ndarray]) -> None:
+    """Restore :func:`task_state` into a task built with the same settings."""
+    owners = _owners(task)
+    values = dict(task.sim.model.params.values)
+    for name, value in state.items():
+        owner_name, _, key = name.partition(".")
+        if owner_name == "params":
+            values[key] = np.array(value)
+            continue
+        owner = owners[owner_name]
+        current = getattr(owner, key, None)
+        if isinstance(current, np.ndarray) and current.shape != value.shape:
+            raise ValueError(f"checkpoint: {name} has shape {value.shape}, the task {current.shape}")
+        if key in _SCALARS.get(owner_name, ()):
+            setattr(owner, key, value.item())
+        else:
+            setattr(owner, key, np.array(value))
+    sim = task.sim
+    sim.model = PhysicsModel(BatchParams(sim.model.params.base, sim.n, values))
+    sim.modes.refresh()
+
+
+def rng_state() -> dict[str, np.ndarray]:
+    """Global RNG states that SB3 draws from (torch, NumPy, Python), as arrays."""
+    import torch
+
+    kind, keys, pos, has_gauss, cached = np.random.get_state()
+    return {
+        "rng.torch": torch.get_rng_state().numpy().copy(),
+        "rng.numpy_keys": np.asarray(keys), "rng.numpy_pos": np.asarray(pos),
+        "rng.numpy_gauss": np.asarray([has_gauss, cached], dtype=float),
+        "rng.python": np.frombuffer(json.dumps(random.getstate()).encode(), dtype=np.uint8),
+    }
+
+
+def load_rng_state(state: dict[str, np.ndarray]) -> None:
+    """Restore :func:`rng_state`."""
+    import torch
+
+    torch.set_rng_state(torch.from_numpy(np.array(state["rng.torch"], dtype=np.uint8)))
+    gauss = state["rng.numpy_gauss"]
+    np.random.set_state(("MT19937", np.array(state["rng.numpy_keys"], dtype=np.uint32),
+                         int(state["rng.numpy_pos"]), int(gauss[0]), float(gauss[1])))
+    py = json.loads(bytes(np.asarray(state["rng.python"], dtype=np.uint8)).decode())
+    random.setstate((py[0], tuple(py[1]), py[2]))
+
+
+def normalizer_state(venv: Any) -> dict[str, np.ndarray]:
+    """A ``VecNormalize``'s running statistics and per-copy discounted returns."""
+    out = {"clip_obs": np.asarray(venv.clip_obs), "clip_reward": np.asarray(venv.clip_reward),
+           "epsilon": np.asarray(venv.epsilon), "gamma": np.asarray(venv.gamma),
+           "returns": np.asarray(venv.returns).copy()}
+    for name in ("obs_rms", "ret_rms"):
+        rms = getattr(venv, name)
+        out[f"{name}.mean"] = np.asarray(rms.mean).copy()
+        out[f"{name}.var"] = np.asarray(rms.var).copy()
+        out[f"{name}.count"] = np.asarray(rms.count)
+    # the plain statistics a policy needs at run time (agents.policies.Normalizer)
+    out["mean"], out["var"] = out["obs_rms.mean"], out["obs_rms.var"]
+    return out
+
+
+def load_normalizer_state(venv: Any, state: dict[str, np.ndarray]) -> None:
+    """Restore :func:`normalizer_state` into a ``VecNormalize``."""
+    for name in ("obs_rms", "ret_rms"):
+        rms = getattr(venv, name)
+        rms.mean = np.array(state[f"{name}.mean"])
+        rms.var = np.array(state[f"{name}.var"])
+        rms.count = float(state[f"{name}.count"])
+    venv.returns = np.array(state["returns"])
+
+
+def replay_state(buffer: Any) -> dict[str, np.ndarray]:
+    """An SB3 ``ReplayBuffer``'s arrays and position."""
+    out = {f"replay.{k}": getattr(buffer, k).copy() for k in
+           ("observations", "actions", "rewards", "dones", "timeouts")}
+    if getattr(buffer, "next_observations", None) is not None:
+        out["replay.next_observations"] = buffer.next_observations.copy()
+    out["replay.pos"] = np.asarray(buffer.pos)
+    out["replay.full"] = np.asarray(buffer.full)
+    return out
+
+
+def load_replay_state(buffer: Any, state: dict[str, np.ndarray]) -> None:
+    """Restore :func:`replay_state`."""
+    for k, v in state.items():
+        if not k.startswith("replay."):
+            continue
+        name = k.split(".", 1)[1]
+        if name == "pos":
+            buffer.pos = int(v)
+        elif name == "full":
+            buffer.full = bool(v)
+        else:
+            setattr(buffer, name, np.array(v))
+
+
+def save_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    """Atomic ``np.savez`` (no pickled objects)."""
+    import os
+    import tempfile
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, **arrays)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def load_npz(path: Path) -> dict[str, np.ndarray]:
+    """Arrays of an ``.npz`` written by :func:`save_npz`."""
+    with np.load(path, allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}

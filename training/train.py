@@ -1,0 +1,330 @@
+"""Train a cart policy with SB3 PPO or SAC on the batched SB3 face of a maglaunch task.
+
+``python -m training.train --config configs/<file>.yaml [--total-timesteps N] [--seed S]
+[--run-dir DIR] [--resume DIR] [--num-envs N]``
+
+The run folder holds ``config.yaml`` (resolved), ``command.txt``, ``tb/`` (tensorboard:
+SB3's losses plus every reward term and the task metrics), ``checkpoints/step_*/`` (model,
+observation-normaliser statistics as plain arrays, and the exact training state),
+``best_model.zip`` (by the periodic evaluation's mean return), ``final_model.zip``, each
+model with ``.json`` (algorithm, environment) and ``.norm.npz`` beside it. ``--resume DIR``
+continues from the last checkpoint exactly as the uninterrupted run would have: the
+environments' states, the normaliser, the RNGs and (SAC) the replay buffer are restored.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shlex
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from envs.config import ConfigError
+from training.config import TrainConfig, load_train_config, to_dict
+from training.state import (
+    load_normalizer_state,
+    load_npz,
+    load_replay_state,
+    load_rng_state,
+    load_task_state,
+    normalizer_state,
+    replay_state,
+    rng_state,
+    save_npz,
+    task_state,
+)
+
+
+def build_env(cfg: TrainConfig, num_envs: int | None = None) -> Any:
+    """The SB3 batch face of the configured task, monitored and normalised."""
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from envs import make_sb3_vec_env
+
+    n = num_envs or cfg.env.num_envs
+    base = make_sb3_vec_env(cfg.env.id, n, seed=cfg.seed, **cfg.env.kwargs)
+    gamma = float(cfg.algo_kwargs.get("gamma", 0.99))
+    return VecNormalize(VecMonitor(base), norm_obs=cfg.normalize.obs,
+                        norm_reward=cfg.normalize.reward, clip_obs=cfg.normalize.clip_obs,
+                        clip_reward=cfg.normalize.clip_reward, gamma=gamma)
+
+
+def base_env(venv: Any) -> Any:
+    """The maglaunch batch face under the SB3 wrappers."""
+    while hasattr(venv, "venv"):
+        venv = venv.venv
+    return venv
+
+
+def build_model(cfg: TrainConfig, venv: Any, tb_dir: Path | None) -> Any:
+    """A fresh PPO or SAC model for ``venv``."""
+    import torch
+    from stable_baselines3 import PPO, SAC
+
+    act = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU}[cfg.policy.activation]
+    policy_kwargs: dict[str, Any] = {"net_arch": list(cfg.policy.net_arch), "activation_fn": act}
+    if cfg.policy.log_std_init is not None:
+        policy_kwargs["log_std_init"] = cfg.policy.log_std_init
+    algo = PPO if cfg.algo == "ppo" else SAC
+    kwargs = dict(cfg.algo_kwargs)
+    if "train_freq" in kwargs and isinstance(kwargs["train_freq"], list):
+        kwargs["train_freq"] = tuple(kwargs["train_freq"])
+    return algo("MlpPolicy", venv, seed=cfg.seed, device="cpu", verbose=0,
+                tensorboard_log=None if tb_dir is None else str(tb_dir),
+                policy_kwargs=policy_kwargs, **kwargs)
+
+
+def save_policy(model: Any, venv: Any, cfg: TrainConfig, path: Path) -> None:
+    """``path`` (.zip) with its ``.json`` metadata and ``.norm.npz`` statistics."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".zip")
+    os.close(fd)
+    model.save(tmp)
+    os.replace(tmp, path)
+    save_npz(path.with_suffix(".norm.npz"), normalizer_state(venv))
+    meta = {"algo": cfg.algo, "env_id": cfg.env.id, "env_kwargs": cfg.env.kwargs,
+            "num_timesteps": int(model.num_timesteps), "seed": cfg.seed,
+            "observation_shape": list(venv.observation_space.shape),
+            "action_shape": list(venv.action_space.shape)}
+    _write_text(path.with_suffix(".json"), json.dumps(meta, indent=2) + "\n")
+
+
+def _write_text(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    with os.fdopen(fd, "w", encoding="utf-8") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+
+
+def evaluate_model(model: Any, venv: Any, cfg: TrainConfig) -> dict[str, float]:
+    """Mean return and task metrics of the current model on the evaluation scenarios."""
+    from agents.policies import Normalizer
+
+    norm = Normalizer(venv.obs_rms.mean, venv.obs_rms.var, venv.clip_obs, venv.epsilon) \
+        if cfg.normalize.obs else None
+
+    class Current:
+        needs: tuple[str, ...] = ()
+
+        def reset(self, idx: Any, info: Any = None) -> None:
+            return None
+
+        def predict(self, obs: np.ndarray, deterministic: bool = True, **_: Any) -> Any:
+            o = norm(obs) if norm is not None else obs.astype(np.float32)
+            return model.predict(o, deterministic=True)
+
+    e = cfg.eval
+    if cfg.env.id == "MagLaunch/Landing-v0":
+        from evaluation.evaluate import run_landing
+
+        rows, _ = run_landing(Current(), e.scenario, e.episodes_per_scenario, e.seed,
+                              cfg.env.kwargs.get("config"))
+        out = {"return": float(np.mean([r["return"] for r in rows])),
+               "capture_rate": float(np.mean([bool(r["captured"]) for r in rows])),
+               "success_rate": float(np.mean([bool(r["success"]) for r in rows]))}
+        f = np.array([r["peak_reaction_force_N"] for r in rows if r["captured"]], dtype=float)
+        out["peak_reaction_force_p95_N"] = float(np.percentile(f, 95)) if f.size else float("nan")
+        return out
+    from evaluation.evaluate import run_takeoff
+
+    rows = run_takeoff(Current(), e.scenario if e.scenario.startswith("random:") else
+                       "random:123:64", 1, e.seed, cfg.env.kwargs.get("config"))
+    return {"return": float(np.mean([r["return"] for r in rows])),
+            "success_rate": float(np.mean([bool(r["success"]) for r in rows]))}
+
+
+def make_callback(run: Path, cfg: TrainConfig, venv: Any, state: dict[str, Any]) -> Any:
+    """Checkpoints, evaluation, and logging of the reward terms and task metrics."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class RunCallback(BaseCallback):
+        def _on_training_start(self) -> None:
+            self.terms: dict[str, float] = {}
+            self.term_steps = 0
+            self.metrics: dict[str, list[float]] = {}
+
+        def _on_rollout_start(self) -> None:
+            if self.model.num_timesteps >= state["next_checkpoint"]:
+                while state["next_checkpoint"] <= self.model.num_timesteps:
+                    state["next_checkpoint"] += cfg.checkpoint_every
+                save_checkpoint(run, self.model, venv, cfg, state)
+
+        def _on_step(self) -> bool:
+            terms = base_env(venv).last_reward_terms
+            for k, v in terms.items():
+                self.terms[k] = self.terms.get(k, 0.0) + float(np.mean(v))
+            self.term_steps += 1
+            for info in self.locals.get("infos", []):
+                m = info.get("metrics")
+                if not m:
+                    continue
+                for k, v in m.items():
+                    if isinstance(v, bool | int | float) and not isinstance(v, str):
+                        self.metrics.setdefault(k, []).append(float(v))
+            return True
+
+        def _on_rollout_end(self) -> None:
+            for k, v in self.terms.items():
+                self.logger.record(f"reward_terms/{k}", v / max(self.term_steps, 1))
+            for k, v in self.metrics.items():
+                vals = np.array(v, dtype=float)
+                vals = vals[np.isfinite(vals)]
+                if vals.size:
+                    self.logger.record(f"task/{k}", float(vals.mean()))
+            self.terms, self.term_steps, self.metrics = {}, 0, {}
+            if self.model.num_timesteps >= state["next_eval"]:
+                while state["next_eval"] <= self.model.num_timesteps:
+                    state["next_eval"] += cfg.eval.every
+                res = evaluate_model(self.model, venv, cfg)
+                for k, v in res.items():
+                    self.logger.record(f"eval/{k}", v)
+                if res["return"] > state["best_return"]:
+                    state["best_return"] = res["return"]
+                    state["best_step"] = int(self.model.num_timesteps)
+                    save_policy(self.model, venv, cfg, run / "best_model.zip")
+                    _write_text(run / "best_model.eval.json",
+                                json.dumps({"step": state["best_step"], **res}, indent=2) + "\n")
+
+    return RunCallback()
+
+
+def save_checkpoint(run: Path, model: Any, venv: Any, cfg: TrainConfig,
+                    state: dict[str, Any]) -> Path:
+    """``checkpoints/step_<N>/``: model, normaliser and the exact training state."""
+    step = int(model.num_timesteps)
+    final = run / "checkpoints" / f"step_{step:012d}"
+    tmp = Path(tempfile.mkdtemp(dir=run / "checkpoints", prefix=".tmp_"))
+    save_policy(model, venv, cfg, tmp / "model.zip")
+    arrays = {f"task.{k}": v for k, v in task_state(base_env(venv).task).items()}
+    arrays.update(rng_state())
+    arrays.update({f"norm.{k}": v for k, v in normalizer_state(venv).items()})
+    arrays["last_obs"] = np.asarray(model._last_obs)
+    arrays["last_episode_starts"] = np.asarray(model._last_episode_starts)
+    if getattr(model, "_last_original_obs", None) is not None:
+        arrays["last_original_obs"] = np.asarray(model._last_original_obs)
+    if getattr(model, "replay_buffer", None) is not None:
+        arrays.update(replay_state(model.replay_buffer))
+    save_npz(tmp / "state.npz", arrays)
+    _write_text(tmp / "callback.json", json.dumps({**state, "step": step}) + "\n")
+    if final.exists():
+        shutil.rmtree(final)
+    os.replace(tmp, final)
+    return final
+
+
+def last_checkpoint(run: Path) -> Path | None:
+    """The newest complete checkpoint folder of a run."""
+    ckpts = sorted(p for p in (run / "checkpoints").glob("step_*") if (p / "state.npz").is_file())
+    return ckpts[-1] if ckpts else None
+
+
+def train(cfg: TrainConfig, run: Path, resume: bool = False, progress: bool = True) -> Any:
+    """Train (or resume) into ``run``; returns the model."""
+    import torch
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.utils import set_random_seed
+
+    torch.set_num_threads(cfg.torch_threads)
+    (run / "checkpoints").mkdir(parents=True, exist_ok=True)
+    venv = build_env(cfg)
+    state = {"next_checkpoint": cfg.checkpoint_every, "next_eval": cfg.eval.every,
+             "best_return": -float("inf"), "best_step": -1}
+    ckpt = last_checkpoint(run) if resume else None
+    if ckpt is not None:
+        algo = PPO if cfg.algo == "ppo" else SAC
+        model = algo.load(str(ckpt / "model.zip"), env=venv, device="cpu",
+                          tensorboard_log=str(run / "tb"))
+        arrays = load_npz(ckpt / "state.npz")
+        load_task_state(base_env(venv).task,
+                        {k[5:]: v for k, v in arrays.items() if k.startswith("task.")})
+        load_normalizer_state(venv, {k[5:]: v for k, v in arrays.items()
+                                     if k.startswith("norm.")})
+        model._last_obs = arrays["last_obs"]
+        model._last_episode_starts = arrays["last_episode_starts"]
+        if "last_original_obs" in arrays:
+            model._last_original_obs = arrays["last_original_obs"]
+        if getattr(model, "replay_buffer", None) is not None:
+            load_replay_state(model.replay_buffer, arrays)
+        saved = json.loads((ckpt / "callback.json").read_text())
+        state.update({k: saved[k] for k in state})
+        load_rng_state(arrays)
+        reset = False
+    else:
+        if resume:
+            raise FileNotFoundError(f"--resume {run}: no checkpoint to resume from")
+        set_random_seed(cfg.seed)
+        model = build_model(cfg, venv, run / "tb")
+        reset = True
+    remaining = cfg.total_timesteps - int(model.num_timesteps)
+    if remaining > 0:
+        model.learn(remaining, callback=make_callback(run, cfg, venv, state),
+                    reset_num_timesteps=reset, progress_bar=progress, tb_log_name="run")
+    save_policy(model, venv, cfg, run / "final_model.zip")
+    if not (run / "best_model.zip").exists():
+        save_policy(model, venv, cfg, run / "best_model.zip")
+    return model
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point."""
+    ap = argparse.ArgumentParser(prog="python -m training.train",
+                                 description=__doc__.splitlines()[0])
+    ap.add_argument("--config", type=Path, help="training config (YAML)")
+    ap.add_argument("--total-timesteps", type=int)
+    ap.add_argument("--seed", type=int)
+    ap.add_argument("--run-dir", type=Path)
+    ap.add_argument("--resume", type=Path, help="continue the run in this folder")
+    ap.add_argument("--num-envs", type=int)
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    args = ap.parse_args(argv)
+    overrides: dict[str, Any] = {}
+    if args.total_timesteps is not None:
+        overrides["total_timesteps"] = args.total_timesteps
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    if args.num_envs is not None:
+        overrides["env.num_envs"] = args.num_envs
+    try:
+        if args.resume is not None:
+            run = args.resume
+            if not (run / "config.yaml").is_file():
+                ap.error(f"--resume {run}: no config.yaml there (not a run folder)")
+            if args.config is not None or args.run_dir is not None:
+                ap.error("--resume takes the run's own config; drop --config and --run-dir")
+            cfg = load_train_config(run / "config.yaml", overrides)
+        else:
+            if args.config is None:
+                ap.error("--config is required (or --resume DIR)")
+            cfg = load_train_config(args.config, overrides)
+            run = args.run_dir or Path("runs") / f"{args.config.stem}_seed{cfg.seed}"
+            if last_checkpoint(run) is not None:
+                ap.error(f"--run-dir {run} already holds checkpoints: use --resume {run} or "
+                         "another --run-dir")
+        run.mkdir(parents=True, exist_ok=True)
+        _write_text(run / "config.yaml", yaml.safe_dump(to_dict(cfg), sort_keys=False))
+        cmd = " ".join(shlex.quote(a) for a in [sys.executable, "-m", "training.train",
+                                                  *(argv if argv is not None else sys.argv[1:])])
+        with open(run / "command.txt", "a", encoding="utf-8") as fh:
+            fh.write(cmd + "\n")
+        t0 = time.perf_counter()
+        model = train(cfg, run, resume=args.resume is not None, progress=not args.no_progress)
+    except (ConfigError, FileNotFoundError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"trained {model.num_timesteps} steps in {time.perf_counter() - t0:.0f} s: "
+          f"{run}/final_model.zip")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
