@@ -120,7 +120,14 @@ def make_policy(spec: str, task: Any, env_id: str) -> Any:
             return TakeoffOptimizer(task.cfg)
         allowed = TAKEOFF_BASELINES
     if spec.endswith(".zip") or spec.startswith("pretrained:"):
-        return SB3Policy(resolve_model_path(spec), env_id, name=spec)
+        learned = SB3Policy(resolve_model_path(spec), env_id, name=spec)
+        res = learned.meta.get("residual")
+        if res is None:
+            return learned
+        from agents.residual import ResidualPolicy, make_base
+
+        return ResidualPolicy(make_base(res["base"], task, env_id), learned,
+                              float(res["scale"]), name=spec)
     hint = difflib.get_close_matches(spec, list(allowed), n=1)
     extra = f" Did you mean {hint[0]!r}?" if hint else ""
     raise PolicyError(f"policy {spec!r} is not allowed for {env_id}: choose a baseline "

@@ -32,11 +32,12 @@ OBS_OFFSET = np.array([0, 0, 0, 0, 0, 0, 0, 0, 21.0, 0, 0, 0, 0.006, 0, 0])
 OBS_SCALE = np.array([30.0, 0.1, 10.0, 10.0, 1.0, 5.0, 0.1, 1.0, 5.0, 0.1, 20.0, 0.005,
                       0.003, 1.0, 250.0])
 REWARD_TERMS = ("align_position", "align_speed", "force", "peak_force", "effort", "time",
-                "success", "failure")
+                "capture", "box_contact", "success", "failure")
 FAILURES = ("missed_platform", "hit_track", "box_contact", "track_end", "structural_limit")
 METRICS = ("success", "failure_reason", "captured", "peak_reaction_force_N",
            "touchdown_rel_speed_mps", "touchdown_rel_speed_along_mps", "touchdown_sink_rate_mps",
-           "touchdown_offset_m", "min_support_gap_mm", "max_cart_pitch_rad", "track_used_m",
+           "touchdown_offset_m", "crossing_offset_m", "crossing_lateral_m",
+           "min_support_gap_mm", "max_cart_pitch_rad", "track_used_m",
            "motor_energy_J", "time_to_capture_s", "return", "episode_length_s", "scenario")
 
 
@@ -58,11 +59,14 @@ class RewardConfig:
     align_position: float = field_range(0.0, 1e3, default=1.0)
     align_speed: float = field_range(0.0, 1e3, default=1.0)
     align_height_m: float = field_range(0.01, 1e3, default=2.0)
+    gamma: float = field_range(0.0, 1.0, default=0.99)
     force: float = field_range(0.0, 1e3, default=0.5)
     peak_force: float = field_range(0.0, 1e3, default=10.0)
     effort: float = field_range(0.0, 1e3, default=0.05)
     time: float = field_range(0.0, 1e3, default=0.0)
-    success: float = field_range(0.0, 1e4, default=10.0)
+    capture: float = field_range(0.0, 1e4, default=10.0)
+    box_contact: float = field_range(0.0, 1e4, default=1.0)
+    success: float = field_range(0.0, 1e4, default=5.0)
     failure: float = field_range(0.0, 1e4, default=10.0)
 
 
@@ -180,6 +184,8 @@ class LandingTask:
         self.prev_peak = np.zeros(n)
         self.failure = np.full(n, -1, dtype=int)
         self.succeeded = np.zeros(n, dtype=bool)
+        self.caught = np.zeros(n, dtype=bool)
+        self.phi = np.zeros((2, n))  # shaping potentials of the current state
         self.last_force = np.zeros(n)
         self.last_reward_terms: dict[str, np.ndarray] = {}
         self._uav0 = np.zeros((13, n))
@@ -250,7 +256,9 @@ class LandingTask:
         self.steps[idx] = 0
         self.failure[idx] = -1
         self.succeeded[idx] = False
+        self.caught[idx] = False
         raw = self._raw_obs(idx)
+        self.phi[:, idx] = np.stack(self._potentials(raw, np.ones(k, dtype=bool)))
         obs = self._noisy(raw, idx)
         self._obs_hist[:, idx] = obs  # fill the delay line with the first observation
         return self._delayed(obs, idx)
@@ -313,7 +321,8 @@ class LandingTask:
         self.failure = np.where(new_fail, fail, self.failure)
         # box contact after capture (a sink rate no cart motion can absorb) is recorded but
         # lets the landing finish, unless the config says it always ends the episode
-        ends = (fail >= 0) & ~(box & captured & (fail == FAILURES.index("box_contact"))
+        is_box = fail == FAILURES.index("box_contact")
+        ends = (fail >= 0) & ~(box & captured & is_box
                                & (self.cfg.box_contact_ends == "before_capture"))
         # at rest: the cart, and the UAV on it (not still sliding in over the capture spring)
         stopped = captured & (np.abs(y[7]) < self.cfg.success_speed_mps) & (
@@ -322,32 +331,54 @@ class LandingTask:
         terminated = ends | stopped
         truncated = ~terminated & (self.steps * self.dt >= self.cfg.time_limit_s - 1e-9)
         failed = new_fail
+        caught = ~np.isnan(ev.touchdown_time_s) & ~self.caught
+        self.caught |= caught
         self.succeeded |= success
         # reward
         w = self.cfg.reward
         dt = self.dt
-        close = w.align_height_m / (w.align_height_m + np.maximum(raw[2], 0.0))
-        pre = ~captured & np.isnan(ev.touchdown_time_s)
+        pre = ~captured & np.isnan(ev.touchdown_time_s) & ~terminated
+        phi_p, phi_v = self._potentials(raw, pre)
         peak = ev.peak_reaction_force_N
         limit = self.params.reaction.structural_limit_N
         terms = {
-            "align_position": np.where(pre, -w.align_position * dt * close *
-                                       np.minimum(np.abs(raw[0]) / 30.0, 1.0), 0.0),
-            "align_speed": np.where(pre, -w.align_speed * dt * close *
-                                    np.minimum(np.abs(raw[3]) / 10.0, 1.0), 0.0),
+            # potential-based shaping (Ng et al. 1999): gamma phi(s') - phi(s)
+            "align_position": w.gamma * phi_p - self.phi[0],
+            "align_speed": w.gamma * phi_v - self.phi[1],
             "force": -w.force * dt * ev.step_peak_reaction_force_N / limit,
             "peak_force": -w.peak_force * (peak - self.prev_peak) / limit,
             "effort": -w.effort * dt * (force / self.cfg.control.force_limit_N) ** 2,
             "time": np.full(n, -w.time * dt),
+            "capture": np.where(caught, w.capture, 0.0),
+            # a box contact (typically the unavoidable hard touchdown) costs box_contact;
+            # the other failures (missing the platform, ...) cost failure
+            "box_contact": np.where(failed & is_box, -w.box_contact, 0.0),
             "success": np.where(success, w.success, 0.0),
-            "failure": np.where(failed, -w.failure, 0.0),
+            "failure": np.where(failed & ~is_box, -w.failure, 0.0),
         }
         self.prev_peak = peak.copy()
+        self.phi = np.stack([phi_p, phi_v])
         reward = sum(terms.values())
         self.ret += reward
         self.last_reward_terms = terms
         obs = self._delayed(self._noisy(raw, slice(None)), slice(None))
         return obs, reward, terminated, truncated, {"reward_terms": terms}
+
+    def _potentials(self, raw: np.ndarray, pre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Shaping potentials: the predicted along-track miss at touchdown, the speed mismatch.
+
+        ``t_go = h / max(-climb, 0.5)`` (capped at 10 s) from P's height above the platform
+        and the relative climb rate; the predicted miss is ``x_P + (v_uav - v_cart) t_go``.
+        Both are zero once the UAV has touched down (or the episode ends).
+        """
+        w = self.cfg.reward
+        h = np.maximum(raw[2], 0.0)
+        t_go = np.minimum(h / np.maximum(-raw[5], 0.5), 10.0)
+        miss = np.abs(raw[0] + raw[3] * t_go)
+        close = w.align_height_m / (w.align_height_m + h)
+        phi_p = -w.align_position * np.minimum(miss, 50.0) / 10.0
+        phi_v = -w.align_speed * close * np.minimum(np.abs(raw[3]), 20.0) / 5.0
+        return np.where(pre, phi_p, 0.0), np.where(pre, phi_v, 0.0)
 
     # ---- observations ---------------------------------------------------------------------
     def _p_height_above_rails(self) -> np.ndarray:
@@ -444,7 +475,6 @@ class LandingTask:
         Returns ``time_s``, ``x_m``, ``y_m``, ``vx_mps`` (UAV centre of mass, along the
         track) and ``sink_mps`` per copy (NaN where it does not come down within the limit).
         """
-        from envs.physics.dynamics import uav_derivative
         from envs.physics.integrator import RK4
         from envs.physics.prediction import platform_altitude_m
 
@@ -477,9 +507,9 @@ class LandingTask:
             height = -y[2]
             speed = np.sqrt(y[7] ** 2 + y[8] ** 2 + y[9] ** 2)
             wind = steady + dry.gust(height, speed)
+            rhs = _uav_rhs(model, wind)
             for _s in range(self.substeps):
-                rk.step(lambda tt, yy, o, _a: uav_derivative(tt, yy, model, wind, o), t, y, dt,
-                        out)
+                rk.step(rhs, t, y, dt, out)
                 q = out[3:7]
                 q /= np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
                 x1, h1 = p_state(out)
@@ -517,6 +547,9 @@ class LandingTask:
             "touchdown_rel_speed_along_mps": np.abs(vel[0]),
             "touchdown_sink_rate_mps": vel[2].copy(),
             "touchdown_offset_m": np.abs(point[0] - self.sim.model.r_gs[0]),
+            # where P came down through the platform plane, captured or missed
+            "crossing_offset_m": np.abs(ev.crossing_point_s[0, idx]),
+            "crossing_lateral_m": np.abs(ev.crossing_point_s[1, idx]),
             "min_support_gap_mm": 1e3 * ev.min_support_gap_m[idx],
             "max_cart_pitch_rad": self.max_cart_pitch[idx].copy(),
             "track_used_m": self.max_track[idx].copy(),
@@ -531,6 +564,15 @@ class LandingTask:
     def resolved_config(self) -> dict[str, Any]:
         """The task config as a plain mapping (for run folders)."""
         return as_dict(self.cfg)
+
+
+def _uav_rhs(model: Any, wind: np.ndarray) -> Any:
+    from envs.physics.dynamics import uav_derivative
+
+    def rhs(t: Any, y: np.ndarray, out: np.ndarray, _aux: Any) -> np.ndarray:
+        return uav_derivative(t, y, model, wind, out)
+
+    return rhs
 
 
 def decode(obs: np.ndarray) -> dict[str, np.ndarray]:
@@ -596,9 +638,9 @@ class LandingEnv(SingleEnv):
     mapped linearly to ``control.speed_range_mps`` (-10 to 45 m/s) and tracked by a PI loop
     (``kp_Nspm`` 60, ``ki_Npm`` 30, run at the control rate, anti-windup) whose force is
     clipped to ``control.force_limit_N`` (180 N, the motor's peak rating: the landing is a
-    short burst; the papers' take-offs push the 60 N continuous rating). ``action_mode="force"``: the motor force as a
-    fraction of that limit. Finite actions outside [-1, 1] are clipped; NaN, infinite or
-    wrongly shaped actions raise ``ValueError``.
+    short burst; the papers' take-offs push the 60 N continuous rating).
+    ``action_mode="force"``: the motor force as a fraction of that limit. Finite actions
+    outside [-1, 1] are clipped; NaN, infinite or wrongly shaped actions raise ``ValueError``.
 
     ## Observation Space
     ``Box(-20, 20, (15,), float32)``: ``(raw - offset) / scale``, clipped to the bounds.
@@ -626,20 +668,28 @@ class LandingEnv(SingleEnv):
 
     ## Rewards
     Per control step, each term in ``info["reward_terms"]``; they sum to the reward. Dense
-    terms are rates times the control period, so the scale does not depend on the rate.
+    terms are rates times the control period (or differences of potentials), so the scale
+    does not depend on the rate.
 
-    - ``align_position``: before touchdown, ``-w |x_P - x_platform| / 30 m`` (capped at 1),
-      weighted by closeness ``h_ref / (h_ref + h)`` (``h`` P's height above the platform,
-      ``h_ref`` = ``align_height_m``): be beneath the UAV when it comes down;
-    - ``align_speed``: the same for the along-track speed difference over 10 m/s: match
-      its speed;
+    - ``align_position``: potential-based shaping ``gamma phi(s') - phi(s)`` (Ng, Harada &
+      Russell 1999: it leaves the optimal policy unchanged) with ``phi = -w miss / 10 m``,
+      ``miss`` the predicted along-track offset of P from the platform centre at touchdown
+      (``x_P + (v_uav - v_cart) t_go``, ``t_go`` from P's height and climb rate), capped at
+      50 m, zero after touchdown: be beneath the UAV when it comes down;
+    - ``align_speed``: the same with ``phi = -w c |v_uav - v_cart| / 5 m/s``, weighted by
+      closeness ``c = h_ref / (h_ref + h)`` (``h`` P's height above the platform, ``h_ref`` =
+      ``align_height_m``): match its speed as it comes down;
     - ``force``: after touchdown, ``-w`` times the step's peak capture force over the
       structural limit (1000 N): keep the loads low throughout;
     - ``peak_force``: ``-w`` times the rise of the episode's peak capture force over the
       limit; over an episode it sums to ``-w peak / limit``: the peak weighted most;
     - ``effort``: ``-w (force / force limit)^2``: motor effort;
     - ``time``: ``-w`` per second (0 by default);
-    - ``success`` (+w) and ``failure`` (-w): once, at the end.
+    - ``capture`` (+w): once, at first contact inside the platform: the UAV is caught;
+    - ``box_contact`` (-w): once, when a support box touches the rails (after capture this
+      is usually a sink rate no cart motion can absorb, so it weighs little);
+    - ``success`` (+w): once, at rest with the UAV aboard and no failure;
+    - ``failure`` (-w): once, at any other failure.
 
     Weights in ``configs/tasks/landing.yaml`` (``reward``).
 
@@ -654,7 +704,8 @@ class LandingEnv(SingleEnv):
 
     ## Episode End
     Termination: success when the UAV is captured and both the cart's speed and the UAV's
-    speed relative to it are below ``success_speed_mps`` (0.2 m/s); failure (``failure_reason``) when P passes the platform
+    speed relative to it are below ``success_speed_mps`` (0.2 m/s) with no failure on the
+    way (``failure_reason``); failure when P passes the platform
     plane outside the platform (``missed_platform``), the UAV reaches the track
     (``hit_track``), a support box touches the rails (``box_contact``), the cart passes a
     track end (``track_end``) or the capture force exceeds the structural limit

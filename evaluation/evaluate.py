@@ -31,7 +31,8 @@ from evaluation.io import atomic_write, write_csv, write_json
 
 LANDING_METRICS = ("peak_reaction_force_N", "touchdown_rel_speed_mps",
                    "touchdown_rel_speed_along_mps", "touchdown_sink_rate_mps",
-                   "touchdown_offset_m", "min_support_gap_mm", "max_cart_pitch_rad",
+                   "touchdown_offset_m", "crossing_offset_m", "crossing_lateral_m",
+                   "min_support_gap_mm", "max_cart_pitch_rad",
                    "track_used_m", "motor_energy_J", "time_to_capture_s", "return")
 TAKEOFF_METRICS = ("liftoff_time_s", "liftoff_speed_mps", "liftoff_distance_m",
                    "peak_load_factor", "min_clearance_m", "decision_time_s", "return")
@@ -53,7 +54,11 @@ def stats(values: np.ndarray) -> dict[str, float | None]:
 def run_landing(spec: Any, suite: str, episodes: int, seed: int,
                 config: dict[str, Any] | None = None, history: bool = False
                 ) -> tuple[list[dict[str, Any]], dict[str, np.ndarray] | None]:
-    """All episodes of ``suite`` for policy ``spec`` (a name or a policy) in one batch."""
+    """All episodes of ``suite`` for policy ``spec`` in one batch.
+
+    ``spec``: a policy name (``make_policy``), a policy object, or a callable that builds
+    the policy for the evaluation's task.
+    """
     from agents.policies import make_policy
     from envs.landing import LandingTask
     from envs.physics import quantities as qty
@@ -62,8 +67,13 @@ def run_landing(spec: Any, suite: str, episodes: int, seed: int,
     k = len(probe.scenarios)
     n = k * episodes
     task = LandingTask(n, suite, config)
-    policy = make_policy(spec, task, ENV_IDS["landing"]) if isinstance(spec, str) else spec
-    name = spec if isinstance(spec, str) else getattr(spec, "name", "policy")
+    if isinstance(spec, str):
+        policy = make_policy(spec, task, ENV_IDS["landing"])
+    elif not hasattr(spec, "predict") and callable(spec):
+        policy = spec(task)
+    else:
+        policy = spec
+    name = spec if isinstance(spec, str) else getattr(policy, "name", "policy")
     idx = np.arange(n)
     options: dict[str, Any] = {"scenario_index": idx // episodes}
     if getattr(policy, "start_beneath", False):  # the papers' case: the cart waits beneath
@@ -124,7 +134,7 @@ def run_takeoff(spec: Any, suite: str, episodes: int, seed: int,
     n = k * episodes
     task = TakeoffTask(n, suite, config)
     policy = make_policy(spec, task, ENV_IDS["takeoff"]) if isinstance(spec, str) else spec
-    name = spec if isinstance(spec, str) else getattr(spec, "name", "policy")
+    name = spec if isinstance(spec, str) else getattr(policy, "name", "policy")
     idx = np.arange(n)
     opts = None if probe.contexts is None else {"scenario_index": idx // episodes}
     obs = task.reset(idx, [seed + j for j in range(n)], opts)

@@ -98,8 +98,9 @@ def evaluation_figures(histories: Mapping[tuple[str, str], Any], out: Path) -> l
                 t_td = rows[j]["time_to_capture_s"]
                 if t_td is None or t_td != t_td:
                     continue
-                keep = (h["t"] >= t_td - 0.1) & (h["t"] <= t_td + 0.5)
-                ax.plot(h["t"][keep] - t_td, h["force"][keep, j], lw=1,
+                t = h["t"][:, j]
+                keep = (t >= t_td - 0.1) & (t <= t_td + 0.5)
+                ax.plot(t[keep] - t_td, h["force"][keep, j], lw=1,
                         label=p if j == 0 else None)
         ax.set_xlabel("time from first contact [s]")
         ax.set_ylabel("peak capture force per step [N]")
@@ -127,10 +128,11 @@ def evaluation_figures(histories: Mapping[tuple[str, str], Any], out: Path) -> l
         # trajectories of cart and UAV, first episode of each policy
         fig, axes = plt.subplots(2, 1, figsize=(6.4, 6.4), sharex=True)
         for p, (_rows, h) in items:
-            line = axes[0].plot(h["t"], h["cart_x"][:, 0], label=f"{p}: cart")
-            axes[0].plot(h["t"], h["uav_x"][:, 0], ls="--", color=line[0].get_color(),
+            t = h["t"][:, 0]
+            line = axes[0].plot(t, h["cart_x"][:, 0], label=f"{p}: cart")
+            axes[0].plot(t, h["uav_x"][:, 0], ls="--", color=line[0].get_color(),
                          label=f"{p}: UAV")
-            axes[1].plot(h["t"], h["cart_speed"][:, 0], color=line[0].get_color(), label=p)
+            axes[1].plot(t, h["cart_speed"][:, 0], color=line[0].get_color(), label=p)
         axes[0].set_ylabel("along-track position [m]")
         axes[1].set_ylabel("cart speed [m/s]")
         axes[1].set_xlabel("t [s]")

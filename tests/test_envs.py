@@ -13,7 +13,16 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import envs
 from envs.config import ConfigError, build
-from envs.landing import FAILURES, METRICS, OBS_NAMES, LandingEnv, LandingVecEnv
+from envs.landing import (
+    FAILURES,
+    METRICS,
+    OBS_NAMES,
+    ControlConfig,
+    LandingEnv,
+    LandingVecEnv,
+    decode,
+    speed_action,
+)
 from envs.scenarios import Scenario
 from envs.takeoff import TakeoffEnv, TakeoffVecEnv
 
@@ -37,12 +46,11 @@ def landing_vec(n, **kw):
 
 def intercept(obs):
     """A scripted controller from observations only: be beneath P when it comes down."""
-    obs = np.atleast_2d(obs)
-    dx, vrel, h = obs[:, 0] * 30, obs[:, 3] * 10, obs[:, 2] * 10
-    climb, vcart = obs[:, 5] * 5, obs[:, 10] * 20
-    t_td = np.clip(h / np.maximum(-climb, 0.2), 0.05, 30.0)
-    vcmd = np.where(obs[:, 13] > 0.5, 0.0, vcart + vrel + dx / np.maximum(0.3 * t_td, 0.15))
-    return (2.0 * (vcmd + 5.0) / 40.0 - 1.0)[:, None]
+    o = decode(np.atleast_2d(obs))
+    t_td = np.clip(o["rel_z_m"] / np.maximum(-o["rel_vz_mps"], 0.2), 0.05, 30.0)
+    vcmd = np.where(o["contact"] > 0.5, 0.0, o["cart_speed_mps"] + o["rel_vx_mps"]
+                    + o["rel_x_m"] / np.maximum(0.3 * t_td, 0.15))
+    return speed_action(vcmd, ControlConfig())
 
 
 # ---- registration and checkers -----------------------------------------------------------
@@ -196,8 +204,8 @@ def test_reward_terms_sum_to_the_reward_and_metrics_are_complete():
     for _ in range(2000):
         obs, r, te, tr, info = env.step(intercept(obs)[0])
         assert set(info["reward_terms"]) == {"align_position", "align_speed", "force",
-                                             "peak_force", "effort", "time", "success",
-                                             "failure"}
+                                             "peak_force", "effort", "time", "capture",
+                                             "box_contact", "success", "failure"}
         assert sum(info["reward_terms"].values()) == pytest.approx(r, abs=1e-12)
         total += r
         if te or tr:
@@ -221,6 +229,7 @@ def test_scripted_controller_captures_on_nominal():
     assert m["touchdown_offset_m"] < 0.1
     assert m["failure_reason"] in (None, "box_contact")  # nominal sinks at 4.4 m/s
     assert abs(obs[10] * 20) < 0.2 and te  # and the cart stopped with the UAV on it
+    assert info["reward_terms"]["success"] == 0.0  # (not a success: the boxes touched)
 
 
 # ---- bad input -----------------------------------------------------------------------------

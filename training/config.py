@@ -58,6 +58,29 @@ class EvalSection:
 
 
 @dataclass(frozen=True)
+class PretrainSection:
+    """Behaviour cloning of a baseline before RL (``expert: null`` = learn from scratch)."""
+
+    expert: str | None = None
+    steps: int = field_range(1, 10**9, default=262_144)
+    epochs: int = field_range(1, 1000, default=10)
+    batch_size: int = field_range(1, 10**6, default=1024)
+    learning_rate: float = field_range(1e-6, 1.0, default=1e-3)
+
+
+@dataclass(frozen=True)
+class ResidualSection:
+    """Residual learning on a baseline (``base: null`` = the policy acts alone).
+
+    The action sent to the environment is ``clip(base + scale * learned, -1, 1)``
+    (``agents.residual``); ``scale`` is the largest correction in action units.
+    """
+
+    base: str | None = None
+    scale: float = field_range(1e-3, 2.0, default=0.2)
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """A training run."""
 
@@ -70,10 +93,16 @@ class TrainConfig:
     policy: PolicySection = field(default_factory=PolicySection)
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     eval: EvalSection = field(default_factory=EvalSection)
+    pretrain: PretrainSection = field(default_factory=PretrainSection)
+    residual: ResidualSection = field(default_factory=ResidualSection)
     torch_threads: int = field_range(1, 64, default=1)
     description: str = ""
 
     def __post_init__(self) -> None:
+        if self.residual.base is not None and self.pretrain.expert is not None:
+            raise ConfigError(f"pretrain.expert = {self.pretrain.expert!r} together with "
+                              f"residual.base = {self.residual.base!r} is not allowed: a "
+                              "residual policy starts from its base already; set one of them")
         allowed = PPO_KEYS if self.algo == "ppo" else SAC_KEYS
         for key in self.algo_kwargs:
             if key not in allowed:

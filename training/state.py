@@ -65,7 +65,8 @@ def load_task_state(task: Any, state: dict[str, np.ndarray]) -> None:
         owner = owners[owner_name]
         current = getattr(owner, key, None)
         if isinstance(current, np.ndarray) and current.shape != value.shape:
-            raise ValueError(f"checkpoint: {name} has shape {value.shape}, the task {current.shape}")
+            raise ValueError(f"checkpoint: {name} has shape {value.shape}, the task "
+                             f"{current.shape}")
         if key in _SCALARS.get(owner_name, ()):
             setattr(owner, key, value.item())
         else:
@@ -102,23 +103,35 @@ def load_rng_state(state: dict[str, np.ndarray]) -> None:
 
 def normalizer_state(venv: Any) -> dict[str, np.ndarray]:
     """A ``VecNormalize``'s running statistics and per-copy discounted returns."""
-    out = {"clip_obs": np.asarray(venv.clip_obs), "clip_reward": np.asarray(venv.clip_reward),
-           "epsilon": np.asarray(venv.epsilon), "gamma": np.asarray(venv.gamma),
-           "returns": np.asarray(venv.returns).copy()}
+    normalized = bool(venv.norm_obs)
+    out = {"clip_obs": np.asarray(venv.clip_obs if normalized else np.inf),
+           "clip_reward": np.asarray(venv.clip_reward), "epsilon": np.asarray(venv.epsilon),
+           "gamma": np.asarray(venv.gamma), "returns": np.asarray(venv.returns).copy(),
+           "obs_normalized": np.asarray(normalized)}
     for name in ("obs_rms", "ret_rms"):
-        rms = getattr(venv, name)
+        rms = getattr(venv, name, None)
+        if rms is None:  # observations left as they are: identity statistics
+            shape = venv.observation_space.shape
+            out[f"{name}.mean"], out[f"{name}.var"] = np.zeros(shape), np.ones(shape)
+            out[f"{name}.count"] = np.asarray(0.0)
+            continue
         out[f"{name}.mean"] = np.asarray(rms.mean).copy()
         out[f"{name}.var"] = np.asarray(rms.var).copy()
         out[f"{name}.count"] = np.asarray(rms.count)
-    # the plain statistics a policy needs at run time (agents.policies.Normalizer)
-    out["mean"], out["var"] = out["obs_rms.mean"], out["obs_rms.var"]
+    # the plain statistics a policy needs at run time (agents.policies.Normalizer);
+    # identity (mean 0, var 1 - epsilon, no clip) when observations are not normalised
+    out["mean"] = out["obs_rms.mean"]
+    out["var"] = out["obs_rms.var"] if normalized else np.ones_like(out["obs_rms.var"]) - float(
+        venv.epsilon)
     return out
 
 
 def load_normalizer_state(venv: Any, state: dict[str, np.ndarray]) -> None:
     """Restore :func:`normalizer_state` into a ``VecNormalize``."""
     for name in ("obs_rms", "ret_rms"):
-        rms = getattr(venv, name)
+        rms = getattr(venv, name, None)
+        if rms is None:
+            continue
         rms.mean = np.array(state[f"{name}.mean"])
         rms.var = np.array(state[f"{name}.var"])
         rms.count = float(state[f"{name}.count"])

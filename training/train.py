@@ -52,6 +52,10 @@ def build_env(cfg: TrainConfig, num_envs: int | None = None) -> Any:
 
     n = num_envs or cfg.env.num_envs
     base = make_sb3_vec_env(cfg.env.id, n, seed=cfg.seed, **cfg.env.kwargs)
+    if cfg.residual.base is not None:
+        from agents.residual import ResidualVecEnv
+
+        base = ResidualVecEnv(base, cfg.residual.base, cfg.residual.scale, cfg.env.id)
     gamma = float(cfg.algo_kwargs.get("gamma", 0.99))
     return VecNormalize(VecMonitor(base), norm_obs=cfg.normalize.obs,
                         norm_reward=cfg.normalize.reward, clip_obs=cfg.normalize.clip_obs,
@@ -63,6 +67,15 @@ def base_env(venv: Any) -> Any:
     while hasattr(venv, "venv"):
         venv = venv.venv
     return venv
+
+
+def residual_env(venv: Any) -> Any:
+    """The residual wrapper in the stack, or ``None``."""
+    while venv is not None:
+        if hasattr(venv, "base_action"):
+            return venv
+        venv = getattr(venv, "venv", None)
+    return None
 
 
 def build_model(cfg: TrainConfig, venv: Any, tb_dir: Path | None) -> Any:
@@ -83,6 +96,62 @@ def build_model(cfg: TrainConfig, venv: Any, tb_dir: Path | None) -> Any:
                 policy_kwargs=policy_kwargs, **kwargs)
 
 
+def pretrain(model: Any, venv: Any, cfg: TrainConfig) -> dict[str, float]:
+    """Behaviour cloning: fit the policy's deterministic action to a baseline's.
+
+    The baseline drives the training environments for ``pretrain.steps`` steps (the
+    normaliser's statistics update as in training); the actor is then fitted by mean
+    squared error on the normalised observations for ``epochs`` passes. RL starts from
+    there. Deterministic given the seed.
+    """
+    import torch
+
+    from agents.policies import make_policy
+
+    p = cfg.pretrain
+    base = base_env(venv)
+    expert = make_policy(p.expert, base.task, cfg.env.id)
+    if expert.needs:
+        raise ConfigError(f"pretrain.expert = {p.expert!r} is not allowed: it needs privileged "
+                          f"inputs {expert.needs}; use a deployable baseline")
+    n = venv.num_envs
+    obs_norm = venv.reset()
+    raw = venv.get_original_obs()
+    starts = np.ones(n, dtype=bool)
+    xs, ys = [], []
+    for _ in range(max(1, p.steps // n)):
+        act, _ = expert.predict(raw, episode_start=starts)
+        xs.append(np.array(obs_norm, dtype=np.float32))
+        ys.append(np.array(act, dtype=np.float32))
+        obs_norm, _, dones, _ = venv.step(act)
+        raw = venv.get_original_obs()
+        starts = dones
+    model._last_obs = obs_norm
+    model._last_episode_starts = starts
+    x = torch.as_tensor(np.concatenate(xs))
+    y = torch.as_tensor(np.concatenate(ys))
+    policy = model.policy
+    params = list(policy.actor.parameters()) if hasattr(policy, "actor") else [
+        q for name, q in policy.named_parameters() if not name.startswith(("value_net",
+                                                                             "mlp_extractor.value"))]
+    opt = torch.optim.Adam(params, lr=p.learning_rate)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    loss = torch.tensor(0.0)
+    for _ in range(p.epochs):
+        perm = torch.randperm(len(x), generator=gen)
+        for i in range(0, len(x), p.batch_size):
+            j = perm[i:i + p.batch_size]
+            if hasattr(policy, "actor"):  # SAC: the squashed deterministic action
+                pred = policy.actor(x[j], deterministic=True)
+            else:  # PPO: the Gaussian's mean
+                pred = policy.get_distribution(x[j]).distribution.mean
+            loss = torch.mean((pred - y[j]) ** 2)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+    return {"pretrain/samples": float(len(x)), "pretrain/final_mse": float(loss.item())}
+
+
 def save_policy(model: Any, venv: Any, cfg: TrainConfig, path: Path) -> None:
     """``path`` (.zip) with its ``.json`` metadata and ``.norm.npz`` statistics."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -95,6 +164,8 @@ def save_policy(model: Any, venv: Any, cfg: TrainConfig, path: Path) -> None:
             "num_timesteps": int(model.num_timesteps), "seed": cfg.seed,
             "observation_shape": list(venv.observation_space.shape),
             "action_shape": list(venv.action_space.shape)}
+    if cfg.residual.base is not None:
+        meta["residual"] = {"base": cfg.residual.base, "scale": cfg.residual.scale}
     _write_text(path.with_suffix(".json"), json.dumps(meta, indent=2) + "\n")
 
 
@@ -115,6 +186,7 @@ def evaluate_model(model: Any, venv: Any, cfg: TrainConfig) -> dict[str, float]:
 
     class Current:
         needs: tuple[str, ...] = ()
+        name = "current"
 
         def reset(self, idx: Any, info: Any = None) -> None:
             return None
@@ -127,7 +199,16 @@ def evaluate_model(model: Any, venv: Any, cfg: TrainConfig) -> dict[str, float]:
     if cfg.env.id == "MagLaunch/Landing-v0":
         from evaluation.evaluate import run_landing
 
-        rows, _ = run_landing(Current(), e.scenario, e.episodes_per_scenario, e.seed,
+        policy: Any = Current()
+        if cfg.residual.base is not None:
+            from agents.residual import ResidualPolicy, make_base
+
+            learned = policy
+
+            def policy(task: Any) -> Any:  # built on the evaluation's own task
+                base = make_base(str(cfg.residual.base), task, cfg.env.id)
+                return ResidualPolicy(base, learned, cfg.residual.scale, name="current")
+        rows, _ = run_landing(policy, e.scenario, e.episodes_per_scenario, e.seed,
                               cfg.env.kwargs.get("config"))
         out = {"return": float(np.mean([r["return"] for r in rows])),
                "capture_rate": float(np.mean([bool(r["captured"]) for r in rows])),
@@ -192,8 +273,9 @@ def make_callback(run: Path, cfg: TrainConfig, venv: Any, state: dict[str, Any])
                     state["best_return"] = res["return"]
                     state["best_step"] = int(self.model.num_timesteps)
                     save_policy(self.model, venv, cfg, run / "best_model.zip")
+                    clean = {k: (None if v != v else v) for k, v in res.items()}
                     _write_text(run / "best_model.eval.json",
-                                json.dumps({"step": state["best_step"], **res}, indent=2) + "\n")
+                                json.dumps({"step": state["best_step"], **clean}, indent=2) + "\n")
 
     return RunCallback()
 
@@ -214,6 +296,8 @@ def save_checkpoint(run: Path, model: Any, venv: Any, cfg: TrainConfig,
         arrays["last_original_obs"] = np.asarray(model._last_original_obs)
     if getattr(model, "replay_buffer", None) is not None:
         arrays.update(replay_state(model.replay_buffer))
+    if residual_env(venv) is not None:
+        arrays.update(residual_env(venv).get_state())
     save_npz(tmp / "state.npz", arrays)
     _write_text(tmp / "callback.json", json.dumps({**state, "step": step}) + "\n")
     if final.exists():
@@ -255,6 +339,8 @@ def train(cfg: TrainConfig, run: Path, resume: bool = False, progress: bool = Tr
             model._last_original_obs = arrays["last_original_obs"]
         if getattr(model, "replay_buffer", None) is not None:
             load_replay_state(model.replay_buffer, arrays)
+        if residual_env(venv) is not None:
+            residual_env(venv).set_state(arrays)
         saved = json.loads((ckpt / "callback.json").read_text())
         state.update({k: saved[k] for k in state})
         load_rng_state(arrays)
@@ -265,10 +351,15 @@ def train(cfg: TrainConfig, run: Path, resume: bool = False, progress: bool = Tr
         set_random_seed(cfg.seed)
         model = build_model(cfg, venv, run / "tb")
         reset = True
+        if cfg.pretrain.expert is not None:
+            info = pretrain(model, venv, cfg)
+            _write_text(run / "pretrain.json", json.dumps(info, indent=2) + "\n")
+            reset = False  # keep the environments where the expert left them
     remaining = cfg.total_timesteps - int(model.num_timesteps)
     if remaining > 0:
         model.learn(remaining, callback=make_callback(run, cfg, venv, state),
                     reset_num_timesteps=reset, progress_bar=progress, tb_log_name="run")
+        save_checkpoint(run, model, venv, cfg, state)  # the end is a checkpoint too
     save_policy(model, venv, cfg, run / "final_model.zip")
     if not (run / "best_model.zip").exists():
         save_policy(model, venv, cfg, run / "best_model.zip")

@@ -24,15 +24,18 @@ control:
   force_limit_N: 180.0        # clip of the motor command (<= motor_force_limit_N)
 
 reward:
-  align_position: 1.0         # per second: -w |along-track offset of P| / 30 m, weighted by closeness
-  align_speed: 1.0            # per second: -w |along-track speed difference| / 10 m/s, same weighting
+  align_position: 1.0         # shaping potential -w (predicted along-track miss at touchdown) / 10 m
+  align_speed: 1.0            # shaping potential -w closeness |speed difference| / 5 m/s
   align_height_m: 2.0         # closeness weight h_ref / (h_ref + height of P above the platform)
+  gamma: 0.99                 # discount of the potential-based shaping (the learner's gamma)
   force: 0.5                  # per second after touchdown: -w (peak capture force in the step) / 1000 N
   peak_force: 10.0            # -w (rise of the episode's peak capture force) / 1000 N: sums to -w peak / 1000 N
   effort: 0.05                # per second: -w (motor force / limit)^2
   time: 0.0                   # per second: -w
-  success: 10.0               # once, at success
-  failure: 10.0               # once, at failure
+  capture: 10.0               # once, at first contact inside the platform (the UAV is caught)
+  box_contact: 1.0            # once, when a support box touches the rails (after capture: mostly the sink rate)
+  success: 5.0                # once, at rest with the UAV aboard and no failure
+  failure: 10.0               # once, at any other failure (missed platform, track, track end, load)
 
 observation:
   clip: 20.0                  # observations are clipped to [-clip, clip] (the Box bounds)

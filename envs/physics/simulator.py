@@ -70,6 +70,8 @@ class EventLog:
     touchdown_distance_m: np.ndarray = field(init=False)
     touchdown_point_s: np.ndarray = field(init=False)  #: (3, N) P in s at first contact
     touchdown_velocity_s: np.ndarray = field(init=False)  #: (3, N) P relative to the cart
+    #: (3, N) P in s where it first came down through the platform plane (inside or not)
+    crossing_point_s: np.ndarray = field(init=False)
     miss_time_s: np.ndarray = field(init=False)
     box_contact_time_s: np.ndarray = field(init=False)
     peak_reaction_force_N: np.ndarray = field(init=False)
@@ -88,7 +90,7 @@ class EventLog:
             if not hasattr(self, name):
                 setattr(self, name, np.full(self.n, np.nan))
             getattr(self, name)[idx] = np.nan
-        for name in ("touchdown_point_s", "touchdown_velocity_s"):
+        for name in ("touchdown_point_s", "touchdown_velocity_s", "crossing_point_s"):
             if not hasattr(self, name):
                 setattr(self, name, np.full((3, self.n), np.nan))
             getattr(self, name)[:, idx] = np.nan
@@ -336,6 +338,7 @@ class LauncherSim:
                 np.abs(p[1]) <= 0.5 * model.cart_width)
             self.armed[idx] = False
             self.events.miss_time_s[idx[~inside]] = te[~inside]
+            self.events.crossing_point_s[:, idx] = p
             if not inside.any():
                 return  # a miss changes no dynamics: the full step stands
             if not inside.all():

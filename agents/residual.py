@@ -1,0 +1,134 @@
+"""Residual policies: a classical baseline's action plus a learned, bounded correction.
+
+Residual policy learning (Silver et al. 2018, Johannink et al. 2019): the learner does not
+start from nothing but from a controller that already works, and learns only what that
+controller gets wrong. With ``scale`` the largest correction in action units, the action sent
+to the environment is
+
+    ``a = clip(a_base(obs) + scale * clip(a_learned(obs), -1, 1), -1, 1)``.
+
+The baseline keeps its own per-copy memory (filters, clock); it sees exactly the observations
+the learner sees and is told when copies start a new episode. A learned action of zero gives
+the baseline back unchanged, and SB3 initialises its action head near zero, so training
+starts from the baseline's performance.
+
+:class:`ResidualVecEnv` applies this inside training (an SB3 ``VecEnvWrapper`` directly on
+the maglaunch SB3 face, under ``VecMonitor``/``VecNormalize``); :class:`ResidualPolicy` does
+the same at evaluation for a saved model whose metadata names a residual base.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+STATE_PREFIX = "residual."
+
+
+def combine(base_action: np.ndarray, learned_action: np.ndarray, scale: float) -> np.ndarray:
+    """Baseline action plus the bounded learned correction, within the action box."""
+    a = np.asarray(base_action, np.float64) + scale * np.clip(
+        np.asarray(learned_action, np.float64), -1.0, 1.0)
+    return np.clip(a, -1.0, 1.0).astype(np.float32)
+
+
+def make_base(spec: str, task: Any, env_id: str) -> Any:
+    """A deployable baseline to add corrections to (privileged baselines are refused)."""
+    from agents.policies import LANDING_BASELINES, PolicyError, make_policy
+
+    if env_id != "MagLaunch/Landing-v0" or spec not in LANDING_BASELINES:
+        raise PolicyError(f"residual base {spec!r} is not allowed for {env_id}: residual "
+                          f"learning runs on a Landing-v0 baseline {list(LANDING_BASELINES)}")
+    base = make_policy(spec, task, env_id)
+    if base.needs:
+        raise PolicyError(f"residual base {spec!r} is not allowed: it needs privileged inputs "
+                          f"{base.needs}; choose a deployable baseline such as 'intercept'")
+    return base
+
+
+def controller_state(ctrl: Any) -> dict[str, np.ndarray]:
+    """Every array of a controller's per-copy memory (for checkpoints)."""
+    return {k: v.copy() for k, v in vars(ctrl).items() if isinstance(v, np.ndarray)}
+
+
+def load_controller_state(ctrl: Any, arrays: dict[str, np.ndarray]) -> None:
+    """Restore what :func:`controller_state` saved."""
+    mine = controller_state(ctrl)
+    if set(mine) != set(arrays):
+        raise ValueError(f"controller state keys {sorted(arrays)} do not match the "
+                         f"controller's {sorted(mine)}")
+    for k, v in arrays.items():
+        if v.shape != mine[k].shape:
+            raise ValueError(f"controller state {k!r} has shape {v.shape}, expected "
+                             f"{mine[k].shape}")
+        setattr(ctrl, k, np.array(v, dtype=mine[k].dtype))
+
+
+def _sb3_wrapper() -> type:
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class ResidualVecEnv(VecEnvWrapper):
+        """The learner's action becomes a correction to ``base``'s (training side)."""
+
+        def __init__(self, venv: Any, base: str, scale: float, env_id: str):
+            super().__init__(venv)
+            if not 0.0 < scale <= 2.0:
+                raise ValueError(f"residual.scale = {scale} is not allowed: must be in (0, 2]")
+            self.base_name, self.scale = base, float(scale)
+            self.base = make_base(base, venv.task, env_id)
+            self.base_action = np.zeros((venv.num_envs, *venv.action_space.shape), np.float32)
+
+        def reset(self) -> Any:
+            obs = self.venv.reset()
+            self.base_action, _ = self.base.predict(
+                obs, episode_start=np.ones(self.num_envs, dtype=bool))
+            return obs
+
+        def step_async(self, actions: np.ndarray) -> None:
+            self.venv.step_async(combine(self.base_action, actions, self.scale))
+
+        def step_wait(self) -> Any:
+            obs, rew, done, infos = self.venv.step_wait()
+            self.base_action, _ = self.base.predict(obs, episode_start=done)
+            return obs, rew, done, infos
+
+        def get_state(self) -> dict[str, np.ndarray]:
+            out = {f"{STATE_PREFIX}{k}": v for k, v in controller_state(self.base).items()}
+            out[f"{STATE_PREFIX}base_action"] = np.array(self.base_action)
+            return out
+
+        def set_state(self, arrays: dict[str, np.ndarray]) -> None:
+            mine = {k[len(STATE_PREFIX):]: v for k, v in arrays.items()
+                    if k.startswith(STATE_PREFIX)}
+            self.base_action = np.array(mine.pop("base_action"), dtype=np.float32)
+            load_controller_state(self.base, mine)
+
+    return ResidualVecEnv
+
+
+def ResidualVecEnv(venv: Any, base: str, scale: float, env_id: str) -> Any:  # noqa: N802
+    """The residual wrapper over a maglaunch SB3 face of ``env_id`` (SB3 imported lazily)."""
+    return _sb3_wrapper()(venv, base, scale, env_id)
+
+
+class ResidualPolicy:
+    """A learned correction on a baseline (evaluation side); same ``predict`` interface."""
+
+    needs: tuple[str, ...] = ()
+
+    def __init__(self, base: Any, learned: Any, scale: float, name: str | None = None):
+        self.base, self.learned, self.scale = base, learned, float(scale)
+        self.name = name or getattr(learned, "name", "residual")
+
+    def reset(self, idx: Any, info: dict[str, np.ndarray] | None = None) -> None:
+        self.base.reset(idx, info)
+        self.learned.reset(idx, info)
+
+    def predict(self, observation: np.ndarray, state: Any = None,
+                episode_start: np.ndarray | None = None, deterministic: bool = True
+                ) -> tuple[np.ndarray, Any]:
+        a_base, _ = self.base.predict(observation, episode_start=episode_start)
+        a_learned, _ = self.learned.predict(observation, episode_start=episode_start,
+                                            deterministic=deterministic)
+        return combine(a_base, a_learned, self.scale), None

@@ -1,0 +1,123 @@
+"""Baselines: the intercept is strong, the oracle is the floor; policies by name."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.policies import PolicyError, make_policy
+from evaluation.evaluate import run_landing
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = {"scenario_pool": {"size": 48}}
+
+
+def values(rows, key):
+    return np.array([np.nan if r[key] is None else r[key] for r in rows], dtype=float)
+
+
+def test_intercept_is_strong_on_nominal():
+    rows, _ = run_landing("intercept", "nominal", 50, 0, SMALL)
+    assert all(r["captured"] for r in rows)
+    assert np.percentile(values(rows, "touchdown_rel_speed_along_mps"), 95) <= 0.3
+    assert np.percentile(values(rows, "touchdown_offset_m"), 95) <= 0.05
+
+
+def test_baselines_on_the_standard_suite():
+    res = {p: run_landing(p, "standard", 1, 0, SMALL)[0]
+           for p in ("uncontrolled", "intercept", "oracle")}
+    by = {p: {r["scenario"]: r for r in rows} for p, rows in res.items()}
+    # the papers' case: pre-placed at the calm-air touchdown point, the UAV arrives at full
+    # speed relative to the cart: the harsh landing of P2
+    unc = by["uncontrolled"]["paper-landing"]
+    assert unc["captured"] and unc["touchdown_rel_speed_along_mps"] > 20.0
+    assert unc["peak_reaction_force_N"] > 1000.0
+    for name in ("paper-landing", "nominal", "fast-low", "slow-high", "headwind", "late"):
+        for p in ("intercept", "oracle"):
+            r = by[p][name]
+            assert r["captured"], (p, name)
+            assert r["touchdown_rel_speed_along_mps"] < 0.6, (p, name)
+        assert by["oracle"][name]["peak_reaction_force_N"] < 0.65 * by["uncontrolled"][name][
+            "peak_reaction_force_N"]
+    # the oracle sees through the sensor noise and the delay
+    assert by["oracle"]["noisy"]["touchdown_rel_speed_along_mps"] < \
+        by["intercept"]["noisy"]["touchdown_rel_speed_along_mps"]
+
+
+def test_policy_specs_and_errors(tmp_path):
+    from envs.landing import LandingTask
+    from envs.takeoff import TakeoffTask
+
+    task = LandingTask(2, "nominal", SMALL)
+    for name in ("uncontrolled", "follow", "intercept", "oracle"):
+        pol = make_policy(name, task, "MagLaunch/Landing-v0")
+        assert pol.name == name
+    with pytest.raises(PolicyError, match=r"'intercpt'.*Did you mean 'intercept'"):
+        make_policy("intercpt", task, "MagLaunch/Landing-v0")
+    with pytest.raises(PolicyError, match="does not exist"):
+        make_policy(str(tmp_path / "missing.zip"), task, "MagLaunch/Landing-v0")
+    with pytest.raises(PolicyError, match="pretrained"):
+        make_policy("pretrained:no-such-model", task, "MagLaunch/Landing-v0")
+    # a model trained for the other task
+    zip_path = tmp_path / "m.zip"
+    zip_path.write_bytes(b"")
+    (tmp_path / "m.json").write_text(json.dumps({"algo": "sac", "env_id":
+                                                 "MagLaunch/Takeoff-v0"}))
+    with pytest.raises(PolicyError, match="trained for 'MagLaunch/Takeoff-v0'"):
+        make_policy(str(zip_path), task, "MagLaunch/Landing-v0")
+    take = TakeoffTask(1)
+    with pytest.raises(PolicyError, match="for MagLaunch/Takeoff-v0"):
+        make_policy("intercept", take, "MagLaunch/Takeoff-v0")
+
+
+def test_takeoff_optimizer_beats_the_papers_settings():
+    from agents.takeoff_optimizer import TakeoffOptimizer
+    from envs.takeoff import TakeoffTask
+
+    task = TakeoffTask(2, "paper")
+    opt = TakeoffOptimizer(task.cfg, grid=3, rounds=1)
+    ctx = np.array([[1.5, 0.0, 250.0, 60.0], [1.5, 2.0, 40.0, 120.0]])
+    actions, best = opt.solve(ctx)
+    assert actions.shape == (2, 3) and np.all(np.abs(actions) <= 1.0)
+    # P2's sim2 settings (3 N, 0.03 rad, 60 N) in the first context
+    paper = np.array([[2 * 3 / 5 - 1, 2 * 0.03 / 0.08 - 1, 2 * 40 / 160 - 1]])
+    single = TakeoffTask(1, "paper")
+    single.context[:] = ctx[:1]
+    _, r_paper, *_ = single.step(paper)
+    assert best[0] >= r_paper[0]
+    assert opt.last_cost_s > 0
+
+
+def test_evaluate_cli(tmp_path):
+    out = tmp_path / "eval"
+    r = subprocess.run([sys.executable, "-m", "evaluation.evaluate", "--env", "landing",
+                        "--policies", "intercept,follow", "--suite", "nominal,fast-low",
+                        "--episodes-per-scenario", "2", "--out", str(out)],
+                       capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    summary = json.loads((out / "summary.json").read_text())
+    entry = summary["policies"]["intercept"]
+    assert entry["episodes"] == 4 and 0 <= entry["success_rate"] <= 1
+    for metric in ("peak_reaction_force_N", "touchdown_rel_speed_along_mps",
+                   "touchdown_offset_m", "motor_energy_J", "return"):
+        assert set(entry[metric]) == {"mean", "p50", "p95", "max", "cvar90"}
+    assert set(summary["suites"]) == {"nominal", "fast-low"}
+    lines = (out / "episodes.csv").read_text().splitlines()
+    assert len(lines) == 1 + 2 * 4 and lines[0].startswith("policy,suite,scenario,seed")
+    report = (out / "report.md").read_text()
+    assert "## nominal" in report and "## fast-low" in report
+    for png in ("force_nominal.png", "touchdown_nominal.png", "trajectories_fast-low.png"):
+        assert (out / png).read_bytes()[:4] == b"\x89PNG"
+    bad = subprocess.run([sys.executable, "-m", "evaluation.evaluate", "--env", "landing",
+                          "--policies", "intercept", "--suite", "no-such-suite", "--out",
+                          str(tmp_path / "x")], capture_output=True, text=True, cwd=ROOT)
+    assert bad.returncode == 2 and "no-such-suite" in bad.stderr
+    bad = subprocess.run([sys.executable, "-m", "evaluation.evaluate", "--env", "landing",
+                          "--policies", "nosuch", "--suite", "nominal", "--out",
+                          str(tmp_path / "y")], capture_output=True, text=True, cwd=ROOT)
+    assert bad.returncode == 2 and "'nosuch' is not allowed" in bad.stderr

@@ -1,0 +1,127 @@
+"""Residual policies: a zero correction gives the base back, bounded corrections, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+
+from agents.policies import PolicyError
+from agents.residual import (
+    ResidualPolicy,
+    ResidualVecEnv,
+    combine,
+    controller_state,
+    load_controller_state,
+    make_base,
+)
+from evaluation.evaluate import run_landing
+
+SMALL = {"scenario_pool": {"size": 48}}
+LANDING = "MagLaunch/Landing-v0"
+
+
+def write(tmp_path, data):
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+class Constant:
+    """A learned policy stand-in: the same action for every copy."""
+
+    needs: tuple[str, ...] = ()
+    name = "constant"
+
+    def __init__(self, value: float):
+        self.value = value
+
+    def reset(self, idx, info=None):
+        return None
+
+    def predict(self, obs, deterministic=True, **_):
+        return np.full((np.atleast_2d(obs).shape[0], 1), self.value, np.float32), None
+
+
+def test_combine_bounds_the_correction_and_the_action():
+    base = np.array([[0.0], [0.9], [-0.95]])
+    out = combine(base, np.array([[0.5], [3.0], [-7.0]]), 0.2)
+    assert out.dtype == np.float32
+    np.testing.assert_allclose(out[:, 0], [0.1, 1.0, -1.0], atol=1e-7)
+    assert np.array_equal(combine(base, np.zeros((3, 1)), 0.2), base.astype(np.float32))
+
+
+def test_zero_correction_reproduces_the_base_episode_for_episode():
+    def residual(task):
+        return ResidualPolicy(make_base("intercept", task, LANDING), Constant(0.0), 0.2)
+
+    ref, _ = run_landing("intercept", "gusty", 3, 0, SMALL)
+    got, _ = run_landing(residual, "gusty", 3, 0, SMALL)
+    keys = ("captured", "peak_reaction_force_N", "touchdown_rel_speed_along_mps",
+            "touchdown_offset_m", "episode_length_s")
+    def table(rows):
+        return np.array([[np.nan if r[k] is None else r[k] for k in keys] for r in rows], float)
+
+    assert np.array_equal(table(got), table(ref), equal_nan=True)
+    # a constant correction changes the episodes
+    pushed, _ = run_landing(lambda task: ResidualPolicy(
+        make_base("intercept", task, LANDING), Constant(1.0), 0.2), "gusty", 3, 0, SMALL)
+    assert not np.array_equal(table(pushed), table(ref), equal_nan=True)
+
+
+def test_the_training_wrapper_adds_the_correction_to_the_base():
+    from envs import make_sb3_vec_env
+
+    n = 4
+    plain = make_sb3_vec_env(LANDING, n, seed=5, scenario="default", config=SMALL)
+    wrapped = ResidualVecEnv(make_sb3_vec_env(LANDING, n, seed=5, scenario="default",
+                                              config=SMALL), "intercept", 0.2, LANDING)
+    base = make_base("intercept", plain.task, LANDING)
+    o1, o2 = plain.reset(), wrapped.reset()
+    assert np.array_equal(o1, o2)
+    start = np.ones(n, dtype=bool)
+    corr = np.linspace(-1, 1, n, dtype=np.float32)[:, None]
+    ended = 0
+    for _ in range(400):
+        a, _ = base.predict(o1, episode_start=start)
+        o1, r1, d1, _ = plain.step(combine(a, corr, 0.2))
+        o2, r2, d2, _ = wrapped.step(corr)
+        assert np.array_equal(o1, o2) and np.array_equal(r1, r2) and np.array_equal(d1, d2)
+        start = d1
+        ended += int(d1.sum())
+    assert ended >= 1  # the base's memory was reset across an autoreset
+    # checkpoint state round-trips
+    saved = wrapped.get_state()
+    assert {"residual.base_action", "residual.est", "residual.t"} <= set(saved)
+    other = ResidualVecEnv(make_sb3_vec_env(LANDING, n, seed=9, scenario="default",
+                                            config=SMALL), "intercept", 0.2, LANDING)
+    other.set_state(saved)
+    assert all(np.array_equal(v, other.get_state()[k], equal_nan=True) for k, v in saved.items())
+
+
+def test_residual_bad_input(tmp_path):
+    from envs import make_sb3_vec_env
+    from envs.config import ConfigError
+    from envs.landing import LandingTask
+    from training.config import load_train_config
+
+    task = LandingTask(2, "nominal", SMALL)
+    with pytest.raises(PolicyError, match="privileged inputs"):
+        make_base("oracle", task, LANDING)
+    with pytest.raises(PolicyError, match="'interceptor' is not allowed"):
+        make_base("interceptor", task, LANDING)
+    venv = make_sb3_vec_env(LANDING, 2, seed=0, scenario="nominal", config=SMALL)
+    with pytest.raises(ValueError, match=r"residual.scale = 0.0 is not allowed"):
+        ResidualVecEnv(venv, "intercept", 0.0, LANDING)
+    with pytest.raises(ValueError, match="controller state keys"):
+        load_controller_state(make_base("intercept", task, LANDING), {"t": np.zeros(2)})
+    st = controller_state(make_base("intercept", task, LANDING))
+    st["t"] = np.zeros(3)
+    with pytest.raises(ValueError, match="shape"):
+        load_controller_state(make_base("intercept", task, LANDING), st)
+    both = {"algo": "ppo", "residual": {"base": "intercept"},
+            "pretrain": {"expert": "intercept"}}
+    with pytest.raises(ConfigError, match="together with residual.base"):
+        load_train_config(write(tmp_path, both))
+    with pytest.raises(ConfigError, match="residual.scale"):
+        load_train_config(write(tmp_path, {"algo": "ppo", "residual": {"scale": 5.0}}))

@@ -1,0 +1,132 @@
+"""training.train: run folders, kill and resume, seeds, bad input."""
+
+from __future__ import annotations
+
+import io
+import json
+import signal
+import subprocess
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL_PPO = {
+    "algo": "ppo",
+    "env": {"id": "MagLaunch/Landing-v0", "num_envs": 32,
+            "kwargs": {"scenario": "default", "config": {"scenario_pool": {"size": 48}}}},
+    "seed": 3, "total_timesteps": 4096, "checkpoint_every": 2048,
+    "policy": {"net_arch": [16, 16]},
+    "algo_kwargs": {"n_steps": 32, "batch_size": 256, "n_epochs": 2},
+    "eval": {"every": 2048, "scenario": "random:123:4"},
+}
+
+
+def train(*args, timeout=600):
+    return subprocess.run([sys.executable, "-m", "training.train", "--no-progress", *args],
+                          capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+
+
+def policy_params(path):
+    with zipfile.ZipFile(path) as z:
+        return torch.load(io.BytesIO(z.read("policy.pth")), map_location="cpu")
+
+
+def same_params(a, b):
+    pa, pb = policy_params(a), policy_params(b)
+    return pa.keys() == pb.keys() and all(torch.equal(pa[k], pb[k]) for k in pa)
+
+
+def write(tmp_path, name, data):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def check_run_folder(run: Path):
+    assert (run / "config.yaml").is_file() and (run / "command.txt").is_file()
+    assert any((run / "tb").rglob("events.out.tfevents.*"))
+    ckpts = sorted((run / "checkpoints").glob("step_*"))
+    assert ckpts and all((c / f).is_file() for c in ckpts for f in (
+        "model.zip", "model.json", "model.norm.npz", "state.npz", "callback.json"))
+    for name in ("best_model", "final_model"):
+        assert (run / f"{name}.zip").is_file()
+        meta = json.loads((run / f"{name}.json").read_text())
+        assert meta["env_id"].startswith("MagLaunch/")
+        with np.load(run / f"{name}.norm.npz", allow_pickle=False) as z:
+            assert {"mean", "var", "clip_obs", "epsilon"} <= set(z.files)
+
+
+@pytest.mark.parametrize("config, extra", [
+    ("landing_ppo.yaml", ["--num-envs", "64", "--total-timesteps", "4096"]),
+    ("landing_sac.yaml", ["--num-envs", "16", "--total-timesteps", "320"]),
+    ("takeoff_sac.yaml", ["--num-envs", "8", "--total-timesteps", "32"]),
+])
+def test_smoke_run_of_each_shipped_config_writes_the_run_folder(tmp_path, config, extra):
+    run = tmp_path / "run"
+    r = train("--config", str(ROOT / "configs" / config), "--run-dir", str(run), *extra)
+    assert r.returncode == 0, r.stderr[-3000:]
+    check_run_folder(run)
+    resolved = yaml.safe_load((run / "config.yaml").read_text())
+    assert resolved["total_timesteps"] == int(extra[-1])
+    assert "training.train" in (run / "command.txt").read_text()
+
+
+@pytest.mark.parametrize("residual", [None, {"base": "intercept", "scale": 0.2}])
+def test_kill_and_resume_loses_nothing_and_same_seed_same_checkpoint(tmp_path, residual):
+    data = SMALL_PPO if residual is None else {**SMALL_PPO, "residual": residual}
+    cfg = write(tmp_path, "small.yaml", data)
+    a = tmp_path / "a"
+    r = train("--config", str(cfg), "--run-dir", str(a))
+    assert r.returncode == 0, r.stderr[-3000:]
+    # run b: killed hard right after its first checkpoint, then resumed
+    b = tmp_path / "b"
+    proc = subprocess.Popen([sys.executable, "-m", "training.train", "--no-progress",
+                             "--config", str(cfg), "--run-dir", str(b)], cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    first = b / "checkpoints" / "step_000000002048"
+    deadline = time.time() + 300
+    while not (first / "state.npz").exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert (first / "state.npz").exists() and not (b / "final_model.zip").exists()
+    r = train("--resume", str(b))
+    assert r.returncode == 0, r.stderr[-3000:]
+    # same seed, same checkpoint; resumed = uninterrupted, bit for bit
+    assert same_params(a / "checkpoints" / "step_000000002048" / "model.zip",
+                       first / "model.zip")
+    with np.load(a / "checkpoints" / "step_000000002048" / "state.npz") as za, \
+            np.load(first / "state.npz") as zb:
+        assert za.files == zb.files
+        bad = [k for k in za.files if not np.array_equal(
+            za[k], zb[k], equal_nan=za[k].dtype.kind in "fc")]
+        assert not bad
+    assert same_params(a / "final_model.zip", b / "final_model.zip")
+    assert json.loads((b / "final_model.json").read_text())["num_timesteps"] == 4096
+    # and a different seed gives a different policy
+    c = tmp_path / "c"
+    r = train("--config", str(cfg), "--run-dir", str(c), "--seed", "4", "--total-timesteps",
+              "2048")
+    assert r.returncode == 0
+    assert not same_params(a / "checkpoints" / "step_000000002048" / "model.zip",
+                           c / "final_model.zip")
+
+
+def test_bad_training_input(tmp_path):
+    bad = write(tmp_path, "bad.yaml", {**SMALL_PPO, "algo_kwargs": {"n_step": 32}})
+    r = train("--config", str(bad), "--run-dir", str(tmp_path / "x"))
+    assert r.returncode == 2 and "algo_kwargs.'n_step'" in r.stderr and "n_steps" in r.stderr
+    bad = write(tmp_path, "bad2.yaml", {**SMALL_PPO, "learning_rate": 0.1})
+    r = train("--config", str(bad), "--run-dir", str(tmp_path / "y"))
+    assert r.returncode == 2 and "unknown config key 'learning_rate'" in r.stderr
+    r = train("--resume", str(tmp_path))
+    assert r.returncode == 2 and "not a run folder" in r.stderr
+    r = train()
+    assert r.returncode == 2 and "--config is required" in r.stderr
