@@ -538,11 +538,13 @@ class LandingTask:
         point = ev.touchdown_point_s[:, idx]
         reason = np.array([None if f < 0 else FAILURES[f] for f in self.failure[idx]],
                           dtype=object)
+        captured = ~np.isnan(ev.touchdown_time_s[idx])
         return {
             "success": self.succeeded[idx].copy(),
             "failure_reason": reason,
-            "captured": ~np.isnan(ev.touchdown_time_s[idx]),
-            "peak_reaction_force_N": ev.peak_reaction_force_N[idx].copy(),
+            "captured": captured,
+            # like the other touchdown metrics, undefined (NaN) for a UAV that was not caught
+            "peak_reaction_force_N": np.where(captured, ev.peak_reaction_force_N[idx], np.nan),
             "touchdown_rel_speed_mps": np.sqrt(np.sum(vel**2, axis=0)),
             "touchdown_rel_speed_along_mps": np.abs(vel[0]),
             "touchdown_sink_rate_mps": vel[2].copy(),
@@ -710,7 +712,9 @@ class LandingEnv(SingleEnv):
     (``hit_track``), a support box touches the rails (``box_contact``), the cart passes a
     track end (``track_end``) or the capture force exceeds the structural limit
     (``structural_limit``). Truncation at ``time_limit_s`` (20 s). At the end ``info["metrics"]``
-    holds the tasks.md section 5 metrics.
+    holds the tasks.md section 5 metrics; the touchdown ones (``peak_reaction_force_N``,
+    ``touchdown_*``, ``time_to_capture_s``) are NaN when the UAV was not caught, so that a
+    miss never counts as a gentle landing in the statistics.
 
     ## Arguments
     ``scenario`` (default ``"default"``), ``config`` (a mapping or YAML path merged over

@@ -178,6 +178,49 @@ def summarise(rows: list[dict[str, Any]], metrics: tuple[str, ...]) -> dict[str,
     return {"policies": out}
 
 
+def _p95(entry: dict[str, Any], metric: str) -> float:
+    v = entry[metric]["p95"]
+    return float("nan") if v is None else float(v)
+
+
+def compare(summary: dict[str, Any], env: str) -> dict[str, Any]:
+    """How every policy stands against the baselines, per suite and named scenario.
+
+    Landing: the p95 ``peak_reaction_force_N`` over each baseline's (``vs_uncontrolled``,
+    ``vs_intercept``, ``vs_oracle``: ratios), and the gap closed towards the oracle,
+    ``(intercept - policy) / (intercept - oracle)`` (1: at the oracle; 0.5: half the gap).
+    Take-off: the mean return relative to the optimiser's, ``(policy - optimizer) /
+    |optimizer|`` (the objective gap; negative: worse), and the decision cost ratio.
+    Only baselines that were evaluated appear.
+    """
+    out: dict[str, Any] = {}
+    groups = {**{s: v for s, v in summary["suites"].items()},
+              **{f"scenario:{k}": v for k, v in summary.get("scenarios", {}).items()}}
+    for group, entry in groups.items():
+        pol = entry["policies"]
+        res: dict[str, Any] = {}
+        for name, e in pol.items():
+            row: dict[str, float | None] = {}
+            if env == "landing":
+                f = _p95(e, "peak_reaction_force_N")
+                for base in ("uncontrolled", "intercept", "oracle"):
+                    if base in pol and base != name:
+                        row[f"force_p95_vs_{base}"] = f / _p95(pol[base], "peak_reaction_force_N")
+                if "intercept" in pol and "oracle" in pol and name not in ("intercept", "oracle"):
+                    fi = _p95(pol["intercept"], "peak_reaction_force_N")
+                    fo = _p95(pol["oracle"], "peak_reaction_force_N")
+                    row["force_p95_gap_closed"] = (fi - f) / (fi - fo) if fi != fo else None
+            elif "optimizer" in pol and name != "optimizer":
+                r, ro = e["return"]["mean"], pol["optimizer"]["return"]["mean"]
+                if r is not None and ro:
+                    row["objective_gap"] = (r - ro) / abs(ro)
+                ct, co = e["decision_time_s"]["mean"], pol["optimizer"]["decision_time_s"]["mean"]
+                row["cost_ratio"] = co / ct if ct and co is not None else None
+            res[name] = {k: (None if v is None or v != v else float(v)) for k, v in row.items()}
+        out[group] = res
+    return out
+
+
 def report(summary: dict[str, Any], suites: list[str], metrics: tuple[str, ...]) -> str:
     """Markdown: one table per suite, a row per policy."""
     show = [m for m in ("peak_reaction_force_N", "touchdown_rel_speed_along_mps",
@@ -199,6 +242,16 @@ def report(summary: dict[str, Any], suites: list[str], metrics: tuple[str, ...])
                 cells.append("" if p95 is None else f"{p95:.4g}")
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
+    comp = summary.get("comparison", {})
+    if any(any(v for v in res.values()) for res in comp.values()):
+        lines += ["## Against the baselines", ""]
+        for group, res in comp.items():
+            for name, row in res.items():
+                if row:
+                    cells = ", ".join(f"{k} {v:.3f}" if v is not None else f"{k} -"
+                                      for k, v in row.items())
+                    lines.append(f"- {group}, {name}: {cells}")
+        lines.append("")
     return "\n".join(lines)
 
 
@@ -211,7 +264,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--suite", required=True, help="suite, scenario or random:SEED:N "
                     "(comma-separated for several)")
     ap.add_argument("--episodes-per-scenario", type=int, default=None,
-                    help="episodes per scenario (default 1 for random:SEED:N, else 10)")
+                    help="episodes per named scenario (default 10); a random:SEED:N suite is "
+                    "always its N draws, one episode each")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", required=True, type=Path)
     args = ap.parse_args(argv)
@@ -230,7 +284,7 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     try:
         for suite in suites:
-            eps = args.episodes_per_scenario or (1 if suite.startswith("random:") else 10)
+            eps = 1 if suite.startswith("random:") else (args.episodes_per_scenario or 10)
             for p in policies:
                 t1 = time.perf_counter()
                 if args.env == "landing":
@@ -247,6 +301,10 @@ def main(argv: list[str] | None = None) -> int:
     summary = summarise(rows, metrics)
     summary["suites"] = {s: summarise([r for r in rows if r["suite"] == s], metrics)
                          for s in suites}
+    named = [r for r in rows if not r["suite"].startswith("random:")]
+    summary["scenarios"] = {k: summarise([r for r in named if r["scenario"] == k], metrics)
+                            for k in dict.fromkeys(r["scenario"] for r in named)}
+    summary["comparison"] = compare(summary, args.env)
     out = args.out
     cols = list(rows[0])
     write_csv(out / "episodes.csv", cols, ([r[c] for c in cols] for r in rows))

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -159,3 +160,38 @@ def takeoff_figures(rows: list[dict[str, Any]], out: Path) -> list[Path]:
     ax.legend()
     _save(fig, out / "takeoff.png")
     return [out / "takeoff.png"]
+
+
+def read_scalars(run: Path, tags: tuple[str, ...]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """``tag -> (steps, values)`` from a run folder's tensorboard logs (all event files)."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    out: dict[str, dict[int, float]] = {t: {} for t in tags}
+    for f in sorted(Path(run).rglob("events.out.tfevents.*")):
+        ea = EventAccumulator(str(f), size_guidance={"scalars": 0})
+        ea.Reload()
+        for t in tags:
+            if t in ea.Tags().get("scalars", []):
+                out[t].update({e.step: e.value for e in ea.Scalars(t)})
+    return {t: (np.array(sorted(v)), np.array([v[k] for k in sorted(v)])) for t, v in out.items()}
+
+
+def learning_curves(runs: Mapping[str, Path], out: Path) -> Path:
+    """Evaluation return and rate (capture or success) over training steps, one line per run."""
+    tags = ("eval/return", "eval/capture_rate", "eval/success_rate")
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    for label, run in runs.items():
+        sc = read_scalars(run, tags)
+        steps, ret = sc["eval/return"]
+        axes[0].plot(steps, ret, marker="o", label=label)
+        rate = sc["eval/capture_rate"] if sc["eval/capture_rate"][0].size else \
+            sc["eval/success_rate"]
+        axes[1].plot(rate[0], rate[1], marker="o", label=label)
+    axes[0].set(xlabel="training steps", ylabel="evaluation mean return")
+    axes[1].set(xlabel="training steps", ylabel="capture (landing) / success (take-off) rate")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    _save(fig, Path(out))
+    return Path(out)

@@ -107,6 +107,11 @@ def test_evaluate_cli(tmp_path):
                    "touchdown_offset_m", "motor_energy_J", "return"):
         assert set(entry[metric]) == {"mean", "p50", "p95", "max", "cvar90"}
     assert set(summary["suites"]) == {"nominal", "fast-low"}
+    assert set(summary["scenarios"]) == {"nominal", "fast-low"}
+    nom = summary["suites"]["nominal"]["policies"]
+    assert summary["comparison"]["nominal"]["follow"]["force_p95_vs_intercept"] == \
+        pytest.approx(nom["follow"]["peak_reaction_force_N"]["p95"]
+                      / nom["intercept"]["peak_reaction_force_N"]["p95"])
     lines = (out / "episodes.csv").read_text().splitlines()
     assert len(lines) == 1 + 2 * 4 and lines[0].startswith("policy,suite,scenario,seed")
     report = (out / "report.md").read_text()
@@ -121,3 +126,59 @@ def test_evaluate_cli(tmp_path):
                           "--policies", "nosuch", "--suite", "nominal", "--out",
                           str(tmp_path / "y")], capture_output=True, text=True, cwd=ROOT)
     assert bad.returncode == 2 and "'nosuch' is not allowed" in bad.stderr
+
+
+def test_comparison_against_the_baselines():
+    from evaluation.evaluate import compare, stats
+
+    def entry(forces, returns, cost=None):
+        e = {"peak_reaction_force_N": stats(np.array(forces, float)),
+             "return": stats(np.array(returns, float))}
+        if cost is not None:
+            e["decision_time_s"] = stats(np.array([cost]))
+        return e
+
+    summary = {"suites": {"s": {"policies": {
+        "uncontrolled": entry([2000.0], [0.0]), "intercept": entry([1000.0], [0.0]),
+        "oracle": entry([800.0], [0.0]), "learned": entry([900.0], [0.0])}}}}
+    res = compare(summary, "landing")["s"]
+    assert res["learned"]["force_p95_vs_uncontrolled"] == pytest.approx(0.45)
+    assert res["learned"]["force_p95_vs_intercept"] == pytest.approx(0.9)
+    assert res["learned"]["force_p95_vs_oracle"] == pytest.approx(1.125)
+    assert res["learned"]["force_p95_gap_closed"] == pytest.approx(0.5)
+    assert "force_p95_gap_closed" not in res["intercept"]
+    take = {"suites": {"r": {"policies": {"optimizer": entry([0.0], [-2.0], cost=1.0),
+                                          "sac": entry([0.0], [-2.06], cost=1e-4)}}}}
+    res = compare(take, "takeoff")["r"]["sac"]
+    assert res["objective_gap"] == pytest.approx(-0.03)
+    assert res["cost_ratio"] == pytest.approx(1e4)
+
+
+def test_landing_off_the_centre_of_mass_softens_the_impact():
+    """A finding the comparisons rest on: the oracle (aimed at the centre) is not a floor.
+
+    Touching down about 0.1 m ahead of or behind the cart's centre of mass lets the cart
+    pitch under the impact (a lower effective mass, 1/m + r^2/I), and the peak reaction
+    force falls by about a tenth on `nominal`, with the same sink rate.
+    """
+    from agents.landing_baselines import Intercept
+
+    class Aimed(Intercept):
+        def __init__(self, cfg, n, aim):
+            super().__init__(cfg, n)
+            self.aim = aim
+
+        def estimate(self, o):
+            e, de, a, t = super().estimate(o)
+            return e - self.aim, de, a, t
+
+    res = {aim: run_landing(lambda task, aim=aim: Aimed(task.cfg, task.num_envs, aim),
+                            "nominal", 1, 0, SMALL)[0][0] for aim in (0.0, -0.1, 0.1)}
+    centre = res[0.0]
+    assert centre["captured"] and centre["touchdown_offset_m"] < 0.02
+    for aim in (-0.1, 0.1):
+        r = res[aim]
+        assert r["captured"] and 0.07 < r["touchdown_offset_m"] < 0.13
+        assert r["touchdown_sink_rate_mps"] == pytest.approx(centre["touchdown_sink_rate_mps"],
+                                                             rel=0.01)
+        assert r["peak_reaction_force_N"] < 0.93 * centre["peak_reaction_force_N"]

@@ -13,10 +13,11 @@ from typing import Any, Literal
 from envs.config import ConfigError, as_dict, build, field_range, read_yaml
 
 PPO_KEYS = ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
-            "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "target_kl")
+            "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "target_kl", "use_sde",
+            "sde_sample_freq")
 SAC_KEYS = ("learning_rate", "buffer_size", "learning_starts", "batch_size", "tau", "gamma",
             "train_freq", "gradient_steps", "ent_coef", "target_update_interval",
-            "target_entropy")
+            "target_entropy", "use_sde", "sde_sample_freq")
 
 
 @dataclass(frozen=True)

@@ -91,9 +91,15 @@ def build_model(cfg: TrainConfig, venv: Any, tb_dir: Path | None) -> Any:
     kwargs = dict(cfg.algo_kwargs)
     if "train_freq" in kwargs and isinstance(kwargs["train_freq"], list):
         kwargs["train_freq"] = tuple(kwargs["train_freq"])
-    return algo("MlpPolicy", venv, seed=cfg.seed, device="cpu", verbose=0,
-                tensorboard_log=None if tb_dir is None else str(tb_dir),
-                policy_kwargs=policy_kwargs, **kwargs)
+    model = algo("MlpPolicy", venv, seed=cfg.seed, device="cpu", verbose=0,
+                 tensorboard_log=None if tb_dir is None else str(tb_dir),
+                 policy_kwargs=policy_kwargs, **kwargs)
+    if cfg.residual.base is not None:  # start exactly at the base: a zero correction
+        head = model.policy.actor.mu if cfg.algo == "sac" else model.policy.action_net
+        with torch.no_grad():
+            head.weight.zero_()
+            head.bias.zero_()
+    return model
 
 
 def pretrain(model: Any, venv: Any, cfg: TrainConfig) -> dict[str, float]:
@@ -235,6 +241,10 @@ def make_callback(run: Path, cfg: TrainConfig, venv: Any, state: dict[str, Any])
             self.metrics: dict[str, list[float]] = {}
 
         def _on_rollout_start(self) -> None:
+            if self.model.num_timesteps >= state["next_eval"]:  # from step 0 on
+                while state["next_eval"] <= self.model.num_timesteps:
+                    state["next_eval"] += cfg.eval.every
+                self.evaluate()
             if self.model.num_timesteps >= state["next_checkpoint"]:
                 while state["next_checkpoint"] <= self.model.num_timesteps:
                     state["next_checkpoint"] += cfg.checkpoint_every
@@ -263,19 +273,20 @@ def make_callback(run: Path, cfg: TrainConfig, venv: Any, state: dict[str, Any])
                 if vals.size:
                     self.logger.record(f"task/{k}", float(vals.mean()))
             self.terms, self.term_steps, self.metrics = {}, 0, {}
-            if self.model.num_timesteps >= state["next_eval"]:
-                while state["next_eval"] <= self.model.num_timesteps:
-                    state["next_eval"] += cfg.eval.every
-                res = evaluate_model(self.model, venv, cfg)
-                for k, v in res.items():
-                    self.logger.record(f"eval/{k}", v)
-                if res["return"] > state["best_return"]:
-                    state["best_return"] = res["return"]
-                    state["best_step"] = int(self.model.num_timesteps)
-                    save_policy(self.model, venv, cfg, run / "best_model.zip")
-                    clean = {k: (None if v != v else v) for k, v in res.items()}
-                    _write_text(run / "best_model.eval.json",
-                                json.dumps({"step": state["best_step"], **clean}, indent=2) + "\n")
+
+        def evaluate(self) -> None:
+            res = evaluate_model(self.model, venv, cfg)
+            for k, v in res.items():
+                self.logger.record(f"eval/{k}", v)
+            self.logger.dump(self.model.num_timesteps)  # at the step the model had
+            if res["return"] > state["best_return"]:
+                state["best_return"] = res["return"]
+                state["best_step"] = int(self.model.num_timesteps)
+                save_policy(self.model, venv, cfg, run / "best_model.zip")
+                clean = {k: (None if v != v else v) for k, v in res.items()}
+                _write_text(run / "best_model.eval.json",
+                            json.dumps({"step": state["best_step"], **clean}, indent=2) + "\n")
+
 
     return RunCallback()
 
@@ -321,7 +332,7 @@ def train(cfg: TrainConfig, run: Path, resume: bool = False, progress: bool = Tr
     torch.set_num_threads(cfg.torch_threads)
     (run / "checkpoints").mkdir(parents=True, exist_ok=True)
     venv = build_env(cfg)
-    state = {"next_checkpoint": cfg.checkpoint_every, "next_eval": cfg.eval.every,
+    state = {"next_checkpoint": cfg.checkpoint_every, "next_eval": 0,
              "best_return": -float("inf"), "best_step": -1}
     ckpt = last_checkpoint(run) if resume else None
     if ckpt is not None:
