@@ -1,15 +1,18 @@
-# SAC on MagLaunch/Landing-v0 (training distribution); see landing_ppo.yaml.
+# SAC on MagLaunch/Landing-v0 (training distribution), residual on `intercept` like
+# landing_ppo.yaml. Not yet a shipped model: with these settings SAC loses captures from its
+# first evaluation on (70 % at step 0, 20 % at 50,000 steps on random:123:64; docs/agents.md).
 algo: sac
-description: SAC cart policy for Landing-v0 on the training distribution.
+description: Residual SAC cart policy on intercept for Landing-v0 (training distribution).
 env:
   id: MagLaunch/Landing-v0
   num_envs: 64
   kwargs: {scenario: default}
 seed: 0
-total_timesteps: 100000
+total_timesteps: 200000
 checkpoint_every: 50000
 normalize: {obs: true, reward: false, clip_obs: 10.0, clip_reward: 10.0}
 policy: {net_arch: [128, 128], activation: relu}
+residual: {base: intercept, scale: 0.2}
 algo_kwargs:
   learning_rate: 0.0003
   buffer_size: 300000

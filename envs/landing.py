@@ -38,7 +38,10 @@ METRICS = ("success", "failure_reason", "captured", "peak_reaction_force_N",
            "touchdown_rel_speed_mps", "touchdown_rel_speed_along_mps", "touchdown_sink_rate_mps",
            "touchdown_offset_m", "crossing_offset_m", "crossing_lateral_m",
            "min_support_gap_mm", "max_cart_pitch_rad", "track_used_m",
-           "motor_energy_J", "time_to_capture_s", "return", "episode_length_s", "scenario")
+           "motor_energy_J", "time_to_capture_s", "return", "task_return", "episode_length_s",
+           "scenario")
+#: the learning aid: potential-based terms, left out of ``task_return``
+SHAPING_TERMS = ("align_position", "align_speed")
 
 
 @dataclass(frozen=True)
@@ -178,6 +181,7 @@ class LandingTask:
         self._noise_scaled = noise / OBS_SCALE
         # episode accumulators
         self.ret = np.zeros(n)
+        self.task_ret = np.zeros(n)  # the return without the shaping terms
         self.max_cart_pitch = np.zeros(n)
         self.max_track = np.zeros(n)
         self.energy = np.zeros(n)
@@ -250,8 +254,8 @@ class LandingTask:
         self.noise.seed(idx, rngs.derive(keys, 4))
         self.noisy[idx] = sc.noise[pick]
         self.delay[idx] = sc.delay_steps[pick]
-        for name in ("integral", "ret", "max_cart_pitch", "max_track", "energy", "prev_peak",
-                     "last_force"):
+        for name in ("integral", "ret", "task_ret", "max_cart_pitch", "max_track", "energy",
+                     "prev_peak", "last_force"):
             getattr(self, name)[idx] = 0.0
         self.steps[idx] = 0
         self.failure[idx] = -1
@@ -360,6 +364,7 @@ class LandingTask:
         self.phi = np.stack([phi_p, phi_v])
         reward = sum(terms.values())
         self.ret += reward
+        self.task_ret += reward - terms["align_position"] - terms["align_speed"]
         self.last_reward_terms = terms
         obs = self._delayed(self._noisy(raw, slice(None)), slice(None))
         return obs, reward, terminated, truncated, {"reward_terms": terms}
@@ -558,6 +563,7 @@ class LandingTask:
             "motor_energy_J": self.energy[idx].copy(),
             "time_to_capture_s": ev.touchdown_time_s[idx].copy(),
             "return": self.ret[idx].copy(),
+            "task_return": self.task_ret[idx].copy(),
             "episode_length_s": self.steps[idx] * self.dt,
             "scenario": np.array([self.scenarios.names[k] for k in self.scenario_idx[idx]],
                                  dtype=object),
@@ -692,6 +698,12 @@ class LandingEnv(SingleEnv):
       is usually a sink rate no cart motion can absorb, so it weighs little);
     - ``success`` (+w): once, at rest with the UAV aboard and no failure;
     - ``failure`` (-w): once, at any other failure.
+
+    The shaping leaves the *discounted* objective's optimum unchanged, but its undiscounted
+    sum is ``-phi(s_0)`` plus ``(1 - gamma) |phi|`` for every step spent misaligned: long,
+    misaligned episodes collect it. The episode metrics therefore hold ``return`` (all
+    terms) and ``task_return`` (without the two shaping terms); training selects its best
+    model by ``task_return``.
 
     Weights in ``configs/tasks/landing.yaml`` (``reward``).
 

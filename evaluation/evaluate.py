@@ -33,7 +33,8 @@ LANDING_METRICS = ("peak_reaction_force_N", "touchdown_rel_speed_mps",
                    "touchdown_rel_speed_along_mps", "touchdown_sink_rate_mps",
                    "touchdown_offset_m", "crossing_offset_m", "crossing_lateral_m",
                    "min_support_gap_mm", "max_cart_pitch_rad",
-                   "track_used_m", "motor_energy_J", "time_to_capture_s", "return")
+                   "track_used_m", "motor_energy_J", "time_to_capture_s", "return",
+                   "task_return")
 TAKEOFF_METRICS = ("liftoff_time_s", "liftoff_speed_mps", "liftoff_distance_m",
                    "peak_load_factor", "min_clearance_m", "decision_time_s", "return")
 ENV_IDS = {"landing": "MagLaunch/Landing-v0", "takeoff": "MagLaunch/Takeoff-v0"}
@@ -178,6 +179,10 @@ def summarise(rows: list[dict[str, Any]], metrics: tuple[str, ...]) -> dict[str,
     return {"policies": out}
 
 
+#: relative intercept-oracle difference below which no gap closure is reported
+GAP_TOLERANCE = 0.01
+
+
 def _p95(entry: dict[str, Any], metric: str) -> float:
     v = entry[metric]["p95"]
     return float("nan") if v is None else float(v)
@@ -188,7 +193,8 @@ def compare(summary: dict[str, Any], env: str) -> dict[str, Any]:
 
     Landing: the p95 ``peak_reaction_force_N`` over each baseline's (``vs_uncontrolled``,
     ``vs_intercept``, ``vs_oracle``: ratios), and the gap closed towards the oracle,
-    ``(intercept - policy) / (intercept - oracle)`` (1: at the oracle; 0.5: half the gap).
+    ``(intercept - policy) / (intercept - oracle)`` (1: at the oracle; 0.5: half the gap;
+    ``None`` where the intercept is within ``GAP_TOLERANCE`` of the oracle: no gap to close).
     Take-off: the mean return relative to the optimiser's, ``(policy - optimizer) /
     |optimizer|`` (the objective gap; negative: worse), and the decision cost ratio.
     Only baselines that were evaluated appear.
@@ -209,7 +215,8 @@ def compare(summary: dict[str, Any], env: str) -> dict[str, Any]:
                 if "intercept" in pol and "oracle" in pol and name not in ("intercept", "oracle"):
                     fi = _p95(pol["intercept"], "peak_reaction_force_N")
                     fo = _p95(pol["oracle"], "peak_reaction_force_N")
-                    row["force_p95_gap_closed"] = (fi - f) / (fi - fo) if fi != fo else None
+                    row["force_p95_gap_closed"] = (fi - f) / (fi - fo) \
+                        if abs(fi - fo) > GAP_TOLERANCE * abs(fo) else None
             elif "optimizer" in pol and name != "optimizer":
                 r, ro = e["return"]["mean"], pol["optimizer"]["return"]["mean"]
                 if r is not None and ro:
@@ -225,7 +232,7 @@ def report(summary: dict[str, Any], suites: list[str], metrics: tuple[str, ...])
     """Markdown: one table per suite, a row per policy."""
     show = [m for m in ("peak_reaction_force_N", "touchdown_rel_speed_along_mps",
                         "touchdown_offset_m", "touchdown_sink_rate_mps", "motor_energy_J",
-                        "liftoff_distance_m", "peak_load_factor", "return",
+                        "liftoff_distance_m", "peak_load_factor", "return", "task_return",
                         "decision_time_s") if m in metrics]
     lines = ["# Evaluation", ""]
     for suite in suites:
@@ -242,15 +249,30 @@ def report(summary: dict[str, Any], suites: list[str], metrics: tuple[str, ...])
                 cells.append("" if p95 is None else f"{p95:.4g}")
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
+    scen = summary.get("scenarios", {})
+    if scen and "peak_reaction_force_N" in metrics:
+        lines += ["## Per named scenario", "",
+                  "| scenario | policy | episodes | capture | peak_reaction_force_N p95 | "
+                  "touchdown_rel_speed_along_mps p95 |", "|---" * 6 + "|"]
+        for k, entry in scen.items():
+            for name, e in entry["policies"].items():
+                cells = [k, name, str(e["episodes"]), f"{e.get('capture_rate', 0.0):.3f}"]
+                for m in ("peak_reaction_force_N", "touchdown_rel_speed_along_mps"):
+                    cells.append("" if e[m]["p95"] is None else f"{e[m]['p95']:.4g}")
+                lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
     comp = summary.get("comparison", {})
-    if any(any(v for v in res.values()) for res in comp.values()):
-        lines += ["## Against the baselines", ""]
+    keys = list(dict.fromkeys(k for res in comp.values() for row in res.values() for k in row))
+    if keys:
+        lines += ["## Against the baselines", "",
+                  "| suite or scenario | policy | " + " | ".join(keys) + " |",
+                  "|---" * (2 + len(keys)) + "|"]
         for group, res in comp.items():
             for name, row in res.items():
                 if row:
-                    cells = ", ".join(f"{k} {v:.3f}" if v is not None else f"{k} -"
-                                      for k, v in row.items())
-                    lines.append(f"- {group}, {name}: {cells}")
+                    cells = [group, name] + ["" if row.get(k) is None else f"{row[k]:.3f}"
+                                             for k in keys]
+                    lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines)
 

@@ -176,22 +176,64 @@ def read_scalars(run: Path, tags: tuple[str, ...]) -> dict[str, tuple[np.ndarray
     return {t: (np.array(sorted(v)), np.array([v[k] for k in sorted(v)])) for t, v in out.items()}
 
 
-def learning_curves(runs: Mapping[str, Path], out: Path) -> Path:
-    """Evaluation return and rate (capture or success) over training steps, one line per run."""
-    tags = ("eval/return", "eval/capture_rate", "eval/success_rate")
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+def learning_curves(runs: Mapping[str, Path], out: Path,
+                    reference: Mapping[str, float] | None = None) -> Path:
+    """Each run's periodic evaluation over training steps: return, and capture rate.
+
+    The return is ``eval/task_return`` where the run logged it (landing: without the
+    shaping terms), else ``eval/return``; ``reference`` draws horizontal lines (a
+    baseline's value) on the return panel.
+    """
+    tags = ("eval/task_return", "eval/return", "eval/capture_rate", "eval/success_rate")
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
     for label, run in runs.items():
-        sc = read_scalars(run, tags)
-        steps, ret = sc["eval/return"]
-        axes[0].plot(steps, ret, marker="o", label=label)
-        rate = sc["eval/capture_rate"] if sc["eval/capture_rate"][0].size else \
-            sc["eval/success_rate"]
-        axes[1].plot(rate[0], rate[1], marker="o", label=label)
+        sc = read_scalars(Path(run), tags)
+        task = sc["eval/task_return"][0].size > 0
+        steps, ret = sc["eval/task_return"] if task else sc["eval/return"]
+        axes[0].plot(steps, ret, marker="o",
+                     label=f"{label} ({'task return' if task else 'return'})")
+        rate, name = (sc["eval/capture_rate"], "capture") if sc["eval/capture_rate"][0].size \
+            else (sc["eval/success_rate"], "success")
+        axes[1].plot(rate[0], rate[1], marker="o", label=f"{label} ({name})")
+    styles = ("--", ":", "-.")
+    for i, (label, value) in enumerate((reference or {}).items()):
+        axes[0].axhline(value, color="k", ls=styles[i % len(styles)], lw=1, label=label)
     axes[0].set(xlabel="training steps", ylabel="evaluation mean return")
-    axes[1].set(xlabel="training steps", ylabel="capture (landing) / success (take-off) rate")
+    axes[1].set(xlabel="training steps", ylabel="capture or success rate")
     for ax in axes:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.tight_layout()
+        ax.legend(fontsize=7)
     _save(fig, Path(out))
     return Path(out)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m evaluation.plots learning-curves LABEL=RUN_DIR ... --out FILE.png``."""
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m evaluation.plots")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    lc = sub.add_parser("learning-curves", help="evaluation curves of training runs")
+    lc.add_argument("runs", nargs="+", help="LABEL=RUN_DIR")
+    lc.add_argument("--reference", action="append", default=[], help="LABEL=VALUE")
+    lc.add_argument("--out", required=True, type=Path)
+    args = ap.parse_args(argv)
+    runs: dict[str, Path] = {}
+    for item in args.runs:
+        label, sep, run = item.partition("=")
+        if not sep or not Path(run).is_dir():
+            ap.error(f"run {item!r} is not allowed: give LABEL=RUN_DIR with an existing folder")
+        runs[label] = Path(run)
+    refs: dict[str, float] = {}
+    for item in args.reference:
+        label, sep, value = item.partition("=")
+        try:
+            refs[label] = float(value)
+        except ValueError:
+            ap.error(f"--reference {item!r} is not allowed: give LABEL=NUMBER")
+    print(learning_curves(runs, args.out, refs))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

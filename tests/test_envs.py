@@ -200,9 +200,11 @@ def test_gymnasium_and_sb3_faces_agree_step_for_step():
 def test_reward_terms_sum_to_the_reward_and_metrics_are_complete():
     env = landing(scenario="nominal").unwrapped
     obs, _ = env.reset(seed=0)
-    total = 0.0
+    total = task_total = 0.0
     for _ in range(2000):
         obs, r, te, tr, info = env.step(intercept(obs)[0])
+        task_total += r - info["reward_terms"]["align_position"] - \
+            info["reward_terms"]["align_speed"]
         assert set(info["reward_terms"]) == {"align_position", "align_speed", "force",
                                              "peak_force", "effort", "time", "capture",
                                              "box_contact", "success", "failure"}
@@ -213,6 +215,8 @@ def test_reward_terms_sum_to_the_reward_and_metrics_are_complete():
     m = info["metrics"]
     assert set(METRICS) <= set(m)
     assert m["return"] == pytest.approx(total, abs=1e-9)
+    assert m["task_return"] == pytest.approx(task_total, abs=1e-9)
+    assert m["task_return"] != pytest.approx(m["return"])
     assert m["failure_reason"] in (None, *FAILURES)
 
 

@@ -76,6 +76,12 @@ def test_smoke_run_of_each_shipped_config_writes_the_run_folder(tmp_path, config
     resolved = yaml.safe_load((run / "config.yaml").read_text())
     assert resolved["total_timesteps"] == int(extra[-1])
     assert "training.train" in (run / "command.txt").read_text()
+    png = tmp_path / "curves.png"
+    r = subprocess.run([sys.executable, "-m", "evaluation.plots", "learning-curves",
+                        f"smoke={run}", "--reference", "base=-1.0", "--out", str(png)],
+                       capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert png.read_bytes()[:4] == b"\x89PNG"
 
 
 @pytest.mark.parametrize("residual", [None, {"base": "intercept", "scale": 0.2}])

@@ -217,6 +217,7 @@ def evaluate_model(model: Any, venv: Any, cfg: TrainConfig) -> dict[str, float]:
         rows, _ = run_landing(policy, e.scenario, e.episodes_per_scenario, e.seed,
                               cfg.env.kwargs.get("config"))
         out = {"return": float(np.mean([r["return"] for r in rows])),
+               "task_return": float(np.mean([r["task_return"] for r in rows])),
                "capture_rate": float(np.mean([bool(r["captured"]) for r in rows])),
                "success_rate": float(np.mean([bool(r["success"]) for r in rows]))}
         f = np.array([r["peak_reaction_force_N"] for r in rows if r["captured"]], dtype=float)
@@ -279,8 +280,11 @@ def make_callback(run: Path, cfg: TrainConfig, venv: Any, state: dict[str, Any])
             for k, v in res.items():
                 self.logger.record(f"eval/{k}", v)
             self.logger.dump(self.model.num_timesteps)  # at the step the model had
-            if res["return"] > state["best_return"]:
-                state["best_return"] = res["return"]
+            # landing: the return without the shaping terms (their undiscounted sum rewards
+            # lingering misaligned, see docs/agents.md); take-off: the return
+            score = res.get("task_return", res["return"])
+            if score > state["best_return"]:
+                state["best_return"] = score
                 state["best_step"] = int(self.model.num_timesteps)
                 save_policy(self.model, venv, cfg, run / "best_model.zip")
                 clean = {k: (None if v != v else v) for k, v in res.items()}
@@ -368,8 +372,12 @@ def train(cfg: TrainConfig, run: Path, resume: bool = False, progress: bool = Tr
             reset = False  # keep the environments where the expert left them
     remaining = cfg.total_timesteps - int(model.num_timesteps)
     if remaining > 0:
-        model.learn(remaining, callback=make_callback(run, cfg, venv, state),
-                    reset_num_timesteps=reset, progress_bar=progress, tb_log_name="run")
+        callback = make_callback(run, cfg, venv, state)
+        model.learn(remaining, callback=callback, reset_num_timesteps=reset,
+                    progress_bar=progress, tb_log_name="run")
+        if state["next_eval"] - cfg.eval.every < model.num_timesteps:
+            state["next_eval"] = model.num_timesteps + cfg.eval.every
+            callback.evaluate()  # the final model competes for best_model too
         save_checkpoint(run, model, venv, cfg, state)  # the end is a checkpoint too
     save_policy(model, venv, cfg, run / "final_model.zip")
     if not (run / "best_model.zip").exists():
