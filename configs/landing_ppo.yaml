@@ -19,8 +19,8 @@ residual: {base: intercept, scale: 0.2}
 algo_kwargs:
   learning_rate: 0.00005
   n_steps: 64
-  batch_size: 4096
-  n_epochs: 5
+  batch_size: 128
+  n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.98
   clip_range: 0.1

@@ -18,8 +18,9 @@ sim-s/s.
 Environments: agent steps per second (summed over copies) of Landing-v0 (training
 distribution, random actions, 10 physics steps per action) and Takeoff-v0 (one take-off
 per step) at N = 1, 64, 256, 1024, 4096, with finished copies reset as SB3 does.
-``--ppo``: a PPO run on the SB3 face of Landing-v0 at 1024 copies with one torch thread,
-and the share of its wall-clock time spent inside the environment's ``step``.
+``--ppo``: a PPO run of the shipped ``configs/landing_ppo.yaml`` (1024 copies, its
+minibatch and epochs, the residual base, one torch thread) for 131,072 steps, and the share
+of its wall-clock time spent inside the environment's ``step`` (base controller included).
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ from envs.physics.prediction import predict_touchdown
 from envs.physics.reference import simulate_reference
 from evaluation.io import write_json
 
+ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_N = (1, 64, 1024, 4096)
 DEFAULT_ENV_N = (1, 64, 256, 1024, 4096)
 
@@ -125,18 +127,26 @@ def bench_env(task_name: str, n: int, seconds: float = 3.0) -> dict[str, Any]:
     return {"num_envs": n, "steps_per_s": n * steps / wall, "wall_s": wall, "steps": steps}
 
 
-def bench_ppo(num_envs: int = 1024, timesteps: int = 131_072, n_steps: int = 64,
-              batch_size: int = 128, n_epochs: int = 10) -> dict[str, Any]:
-    """Fraction of a PPO run's wall-clock time spent inside the landing environment."""
+def bench_ppo(config: str | Path = ROOT / "configs" / "landing_ppo.yaml",
+              timesteps: int = 131_072) -> dict[str, Any]:
+    """Fraction of a PPO run's wall-clock time spent inside the landing environment.
+
+    The run is the shipped config's (copies, rollout length, minibatch, epochs, residual
+    base, normalisation, one torch thread); the environment's time is the batch face's
+    ``step_wait`` together with the residual base controller, everything under SB3's
+    ``VecMonitor``/``VecNormalize`` wrappers counts as the learner's.
+    """
     import torch
-    from stable_baselines3 import PPO
 
-    from envs import make_sb3_vec_env
+    from training.config import load_train_config
+    from training.train import base_env, build_env, build_model, residual_env
 
-    torch.set_num_threads(1)
-    venv = make_sb3_vec_env("MagLaunch/Landing-v0", num_envs, seed=0)
+    cfg = load_train_config(config)
+    torch.set_num_threads(cfg.torch_threads)
+    venv = build_env(cfg)
+    timed_env = residual_env(venv) or base_env(venv)
     spent = [0.0]
-    inner = venv.step_wait
+    inner = timed_env.step_wait
 
     def timed() -> Any:
         t = time.perf_counter()
@@ -144,16 +154,17 @@ def bench_ppo(num_envs: int = 1024, timesteps: int = 131_072, n_steps: int = 64,
         spent[0] += time.perf_counter() - t
         return out
 
-    venv.step_wait = timed  # type: ignore[method-assign]
-    model = PPO("MlpPolicy", venv, n_steps=n_steps, batch_size=batch_size, n_epochs=n_epochs,
-                seed=0, device="cpu", verbose=0)
+    timed_env.step_wait = timed  # type: ignore[method-assign]
+    model = build_model(cfg, venv, None)
     t0 = time.perf_counter()
     model.learn(timesteps)
     wall = time.perf_counter() - t0
-    return {"num_envs": num_envs, "timesteps": model.num_timesteps, "wall_s": wall,
-            "env_s": spent[0], "env_fraction": spent[0] / wall,
-            "steps_per_s": model.num_timesteps / wall, "n_steps": n_steps,
-            "batch_size": batch_size, "n_epochs": n_epochs}
+    kw = cfg.algo_kwargs
+    return {"config": str(config), "num_envs": cfg.env.num_envs,
+            "timesteps": model.num_timesteps, "wall_s": wall, "env_s": spent[0],
+            "env_fraction": spent[0] / wall, "steps_per_s": model.num_timesteps / wall,
+            "n_steps": kw.get("n_steps"), "batch_size": kw.get("batch_size"),
+            "n_epochs": kw.get("n_epochs"), "residual": cfg.residual.base}
 
 
 def machine() -> dict[str, Any]:
