@@ -26,6 +26,10 @@ SMALL_PPO = {
     "algo_kwargs": {"n_steps": 32, "batch_size": 256, "n_epochs": 2},
     "eval": {"every": 2048, "scenario": "random:123:4"},
 }
+SMALL_PPO["env"]["kwargs"]["config"]["time_limit_s"] = 2.0  # short episodes: quick evaluations
+SMALL_PPO["eval"]["scenario"] = "random:123:2"
+QUICK_EVAL = ["--set", "eval.scenario=random:123:4"]
+SHORT = ["--set", "env.kwargs.config.time_limit_s=3.0"]  # landing only
 
 
 def train(*args, timeout=600):
@@ -64,9 +68,9 @@ def check_run_folder(run: Path):
 
 
 @pytest.mark.parametrize("config, extra", [
-    ("landing_ppo.yaml", ["--num-envs", "64", "--total-timesteps", "4096"]),
-    ("landing_sac.yaml", ["--num-envs", "16", "--total-timesteps", "320"]),
-    ("takeoff_sac.yaml", ["--num-envs", "8", "--total-timesteps", "32"]),
+    ("landing_ppo.yaml", [*QUICK_EVAL, *SHORT, "--num-envs", "64", "--total-timesteps", "4096"]),
+    ("landing_sac.yaml", [*QUICK_EVAL, *SHORT, "--num-envs", "16", "--total-timesteps", "320"]),
+    ("takeoff_sac.yaml", [*QUICK_EVAL, "--num-envs", "8", "--total-timesteps", "32"]),
 ])
 def test_smoke_run_of_each_shipped_config_writes_the_run_folder(tmp_path, config, extra):
     run = tmp_path / "run"
@@ -75,6 +79,7 @@ def test_smoke_run_of_each_shipped_config_writes_the_run_folder(tmp_path, config
     check_run_folder(run)
     resolved = yaml.safe_load((run / "config.yaml").read_text())
     assert resolved["total_timesteps"] == int(extra[-1])
+    assert resolved["eval"]["scenario"] == "random:123:4"  # --set reached the config
     assert "training.train" in (run / "command.txt").read_text()
     png = tmp_path / "curves.png"
     r = subprocess.run([sys.executable, "-m", "evaluation.plots", "learning-curves",
@@ -136,3 +141,8 @@ def test_bad_training_input(tmp_path):
     assert r.returncode == 2 and "not a run folder" in r.stderr
     r = train()
     assert r.returncode == 2 and "--config is required" in r.stderr
+    r = train("--config", str(bad), "--set", "seed")
+    assert r.returncode == 2 and "--set 'seed' is not allowed" in r.stderr
+    good = write(tmp_path, "good.yaml", SMALL_PPO)
+    r = train("--config", str(good), "--run-dir", str(tmp_path / "z"), "--set", "evl.every=5")
+    assert r.returncode == 2 and "unknown config key" in r.stderr and "evl" in r.stderr

@@ -396,8 +396,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--resume", type=Path, help="continue the run in this folder")
     ap.add_argument("--num-envs", type=int)
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a config key (dotted, e.g. eval.scenario=nominal; the "
+                    "value is read as YAML); repeatable")
     args = ap.parse_args(argv)
     overrides: dict[str, Any] = {}
+    for item in args.set:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            ap.error(f"--set {item!r} is not allowed: give KEY=VALUE, e.g. eval.every=4096")
+        overrides[key] = yaml.safe_load(value)
     if args.total_timesteps is not None:
         overrides["total_timesteps"] = args.total_timesteps
     if args.seed is not None:
