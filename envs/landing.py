@@ -209,16 +209,7 @@ class LandingTask:
         """Start new episodes in copies ``idx``; returns their first observations."""
         idx = np.asarray(idx, dtype=int)
         k = idx.size
-        if seeds is not None:
-            for j, s in zip(idx, seeds, strict=True):
-                if s is not None:
-                    self.keys[j] = rngs.key_from_seed(s)
-                    self._keys_set[j] = True
-                elif self._keys_set[j]:
-                    self.keys[j] = rngs.derive(self.keys[j:j + 1], 1)[0]
-        else:
-            self.keys[idx] = rngs.derive(self.keys[idx], 1)
-        keys = self.keys[idx]
+        keys = rngs.reseed(self.keys, self._keys_set, idx, seeds)
         sc = self.scenarios
         _check_options(options)
         pick = _option(options, "scenario_index", k)

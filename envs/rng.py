@@ -91,3 +91,22 @@ class Streams:
         out = uniform(self.keys[idx], self.counters[idx], k)
         self.counters[idx] += np.uint64(k)
         return out
+
+
+def reseed(keys: np.ndarray, keys_set: np.ndarray, idx: np.ndarray,
+           seeds: list[int | None] | None) -> np.ndarray:
+    """Episode keys of copies ``idx`` at a reset (in place); returns ``keys[idx]``.
+
+    A given seed sets the copy's key (and marks it set); ``None`` for a copy whose key was
+    set advances it to the next episode's; no seeds at all advance every copy of ``idx``.
+    """
+    if seeds is not None:
+        for j, s in zip(idx, seeds, strict=True):
+            if s is not None:
+                keys[j] = key_from_seed(s)
+                keys_set[j] = True
+            elif keys_set[j]:
+                keys[j] = derive(keys[j:j + 1], 1)[0]
+    else:
+        keys[idx] = derive(keys[idx], 1)
+    return keys[idx]

@@ -139,16 +139,7 @@ class TakeoffTask:
               options: dict[str, Any] | None) -> np.ndarray:
         """Draw (or pick) the contexts of copies ``idx``; returns their observations."""
         idx = np.asarray(idx, dtype=int)
-        if seeds is not None:
-            for j, s in zip(idx, seeds, strict=True):
-                if s is not None:
-                    self.keys[j] = rngs.key_from_seed(s)
-                    self._keys_set[j] = True
-                elif self._keys_set[j]:
-                    self.keys[j] = rngs.derive(self.keys[j:j + 1], 1)[0]
-        else:
-            self.keys[idx] = rngs.derive(self.keys[idx], 1)
-        keys = self.keys[idx]
+        keys = rngs.reseed(self.keys, self._keys_set, idx, seeds)
         u = rngs.uniform(rngs.derive(keys, 2), np.zeros(idx.size, dtype=np.uint64),
                          len(CONTEXT_NAMES) + 1)
         _check_options(options, ("scenario_index",))
