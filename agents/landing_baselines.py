@@ -60,6 +60,10 @@ class LandingController:
         self.t = np.zeros(num_envs)
         self.t_capture = np.full(num_envs, np.nan)
         self.v_capture = np.zeros(num_envs)
+        #: the envelope of the last command (action units): where a residual correction on
+        #: this controller may take the action (``agents.residual``, ``envelope: true``)
+        self.action_lo = np.full((num_envs, 1), -1.0)
+        self.action_hi = np.full((num_envs, 1), 1.0)
 
     def reset(self, idx: Any, info: dict[str, np.ndarray] | None = None) -> None:
         """Forget copies ``idx`` (a new episode); ``info``: the reset info of those copies."""
@@ -82,12 +86,21 @@ class LandingController:
         self.t_capture[new] = self.t[new]
         self.v_capture[new] = o["cart_speed_mps"][new]
         v = self.command(o, captured)
+        lo, hi = self.envelope(o, captured, v)
+        self.action_lo = speed_action(lo, self.cfg.control)
+        self.action_hi = speed_action(hi, self.cfg.control)
         self.t += self.dt
         return speed_action(v, self.cfg.control).astype(np.float32), None
 
     def command(self, o: dict[str, np.ndarray], captured: np.ndarray) -> np.ndarray:
         """The speed command per copy (to implement)."""
         raise NotImplementedError
+
+    def envelope(self, o: dict[str, np.ndarray], captured: np.ndarray, v: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """Speed commands a correction may reach: any before capture, none after it."""
+        v_lo, v_hi = self.cfg.control.speed_range_mps
+        return np.where(captured, v, v_lo), np.where(captured, v, v_hi)
 
     def cart_x(self, o: dict[str, np.ndarray]) -> np.ndarray:
         """Cart position along the track (``f``) from the observed track left."""
@@ -219,11 +232,21 @@ class Intercept(LandingController):
         t_go = np.maximum(t_go, self.t_min)
         u = np.clip(6.0 * e / t_go**2 + 4.0 * de / t_go + a_t, -self.accel_max, self.accel_max)
         v = v_cart + u * self.t_resp
+        return np.clip(v, *self.track_limits(x))
+
+    def track_limits(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The speeds from which the cart can still stop before either track end."""
         tr = self.cfg.track
         room_fwd = np.maximum(tr.end_x - 2.0 - x, 0.0)
         room_back = np.maximum(x - tr.begin_x - 2.0, 0.0)
-        return np.clip(v, -np.sqrt(2 * self.brake_decel * room_back),
-                       np.sqrt(2 * self.brake_decel * room_fwd))
+        return (-np.sqrt(2 * self.brake_decel * room_back),
+                np.sqrt(2 * self.brake_decel * room_fwd))
+
+    def envelope(self, o: dict[str, np.ndarray], captured: np.ndarray, v: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """Within the track's braking limits before capture, none after it."""
+        lo, hi = self.track_limits(self.cart_x(o))
+        return np.where(captured, v, lo), np.where(captured, v, hi)
 
     def command(self, o: dict[str, np.ndarray], captured: np.ndarray) -> np.ndarray:
         e, de, a_t, t_go = self.estimate(o)

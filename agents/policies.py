@@ -127,7 +127,8 @@ def make_policy(spec: str, task: Any, env_id: str) -> Any:
         from agents.residual import ResidualPolicy, make_base
 
         return ResidualPolicy(make_base(res["base"], task, env_id), learned,
-                              float(res["scale"]), name=spec)
+                              float(res["scale"]), name=spec,
+                              envelope=bool(res.get("envelope", False)))
     hint = difflib.get_close_matches(spec, list(allowed), n=1)
     extra = f" Did you mean {hint[0]!r}?" if hint else ""
     raise PolicyError(f"policy {spec!r} is not allowed for {env_id}: choose a baseline "

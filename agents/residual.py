@@ -7,6 +7,12 @@ to the environment is
 
     ``a = clip(a_base(obs) + scale * clip(a_learned(obs), -1, 1), -1, 1)``.
 
+With ``envelope=True`` the clip is to the base's own envelope for that step instead of the
+whole action box (``LandingController.envelope``): for ``intercept`` the speeds from which
+the cart can still stop before either track end, and after capture none (the base brakes
+alone). The correction then cannot drive the cart off the track or keep it from stopping,
+two ways a learned correction lost return without a gain elsewhere (docs/agents.md).
+
 The baseline keeps its own per-copy memory (filters, clock); it sees exactly the observations
 the learner sees and is told when copies start a new episode. A learned action of zero gives
 the baseline back unchanged, and SB3 initialises its action head near zero, so training
@@ -26,11 +32,19 @@ import numpy as np
 STATE_PREFIX = "residual."
 
 
-def combine(base_action: np.ndarray, learned_action: np.ndarray, scale: float) -> np.ndarray:
-    """Baseline action plus the bounded learned correction, within the action box."""
+def combine(base_action: np.ndarray, learned_action: np.ndarray, scale: float,
+            lo: Any = -1.0, hi: Any = 1.0) -> np.ndarray:
+    """Baseline action plus the bounded learned correction, within ``[lo, hi]``."""
     a = np.asarray(base_action, np.float64) + scale * np.clip(
         np.asarray(learned_action, np.float64), -1.0, 1.0)
-    return np.clip(a, -1.0, 1.0).astype(np.float32)
+    return np.clip(np.clip(a, lo, hi), -1.0, 1.0).astype(np.float32)
+
+
+def base_envelope(base: Any, envelope: bool) -> tuple[Any, Any]:
+    """``(lo, hi)`` of the base's last command, or the action box without ``envelope``."""
+    if not envelope:
+        return -1.0, 1.0
+    return base.action_lo, base.action_hi
 
 
 def make_base(spec: str, task: Any, env_id: str) -> Any:
@@ -71,11 +85,12 @@ def _sb3_wrapper() -> type:
     class ResidualVecEnv(VecEnvWrapper):
         """The learner's action becomes a correction to ``base``'s (training side)."""
 
-        def __init__(self, venv: Any, base: str, scale: float, env_id: str):
+        def __init__(self, venv: Any, base: str, scale: float, env_id: str,
+                     envelope: bool = False):
             super().__init__(venv)
             if not 0.0 < scale <= 2.0:
                 raise ValueError(f"residual.scale = {scale} is not allowed: must be in (0, 2]")
-            self.base_name, self.scale = base, float(scale)
+            self.base_name, self.scale, self.envelope = base, float(scale), bool(envelope)
             self.base = make_base(base, venv.task, env_id)
             self.base_action = np.zeros((venv.num_envs, *venv.action_space.shape), np.float32)
 
@@ -86,7 +101,8 @@ def _sb3_wrapper() -> type:
             return obs
 
         def step_async(self, actions: np.ndarray) -> None:
-            self.venv.step_async(combine(self.base_action, actions, self.scale))
+            self.venv.step_async(combine(self.base_action, actions, self.scale,
+                                         *base_envelope(self.base, self.envelope)))
 
         def step_wait(self) -> Any:
             obs, rew, done, infos = self.venv.step_wait()
@@ -107,9 +123,10 @@ def _sb3_wrapper() -> type:
     return ResidualVecEnv
 
 
-def ResidualVecEnv(venv: Any, base: str, scale: float, env_id: str) -> Any:  # noqa: N802
+def ResidualVecEnv(venv: Any, base: str, scale: float, env_id: str,  # noqa: N802
+                   envelope: bool = False) -> Any:
     """The residual wrapper over a maglaunch SB3 face of ``env_id`` (SB3 imported lazily)."""
-    return _sb3_wrapper()(venv, base, scale, env_id)
+    return _sb3_wrapper()(venv, base, scale, env_id, envelope)
 
 
 class ResidualPolicy:
@@ -117,8 +134,10 @@ class ResidualPolicy:
 
     needs: tuple[str, ...] = ()
 
-    def __init__(self, base: Any, learned: Any, scale: float, name: str | None = None):
+    def __init__(self, base: Any, learned: Any, scale: float, name: str | None = None,
+                 envelope: bool = False):
         self.base, self.learned, self.scale = base, learned, float(scale)
+        self.envelope = bool(envelope)
         self.name = name or getattr(learned, "name", "residual")
 
     def reset(self, idx: Any, info: dict[str, np.ndarray] | None = None) -> None:
@@ -131,4 +150,5 @@ class ResidualPolicy:
         a_base, _ = self.base.predict(observation, episode_start=episode_start)
         a_learned, _ = self.learned.predict(observation, episode_start=episode_start,
                                             deterministic=deterministic)
-        return combine(a_base, a_learned, self.scale), None
+        return combine(a_base, a_learned, self.scale,
+                       *base_envelope(self.base, self.envelope)), None

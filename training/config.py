@@ -76,10 +76,13 @@ class ResidualSection:
 
     The action sent to the environment is ``clip(base + scale * learned, -1, 1)``
     (``agents.residual``); ``scale`` is the largest correction in action units.
+    ``envelope: true`` clips it to the base's envelope instead: for ``intercept`` within the
+    track's braking limits, and no correction after capture.
     """
 
     base: str | None = None
     scale: float = field_range(1e-3, 2.0, default=0.2)
+    envelope: bool = False
 
 
 @dataclass(frozen=True)

@@ -56,7 +56,8 @@ def build_env(cfg: TrainConfig, num_envs: int | None = None) -> Any:
     if cfg.residual.base is not None:
         from agents.residual import ResidualVecEnv
 
-        base = ResidualVecEnv(base, cfg.residual.base, cfg.residual.scale, cfg.env.id)
+        base = ResidualVecEnv(base, cfg.residual.base, cfg.residual.scale, cfg.env.id,
+                              cfg.residual.envelope)
     gamma = float(cfg.algo_kwargs.get("gamma", 0.99))
     return VecNormalize(VecMonitor(base), norm_obs=cfg.normalize.obs,
                         norm_reward=cfg.normalize.reward, clip_obs=cfg.normalize.clip_obs,
@@ -174,7 +175,8 @@ def save_policy(model: Any, venv: Any, cfg: TrainConfig, path: Path) -> None:
             "observation_shape": list(venv.observation_space.shape),
             "action_shape": list(venv.action_space.shape)}
     if cfg.residual.base is not None:
-        meta["residual"] = {"base": cfg.residual.base, "scale": cfg.residual.scale}
+        meta["residual"] = {"base": cfg.residual.base, "scale": cfg.residual.scale,
+                            "envelope": cfg.residual.envelope}
     _write_text(path.with_suffix(".json"), json.dumps(meta, indent=2) + "\n")
 
 
@@ -212,7 +214,8 @@ def evaluate_model(model: Any, venv: Any, cfg: TrainConfig) -> dict[str, float]:
 
             def policy(task: Any) -> Any:  # built on the evaluation's own task
                 base = make_base(str(cfg.residual.base), task, cfg.env.id)
-                return ResidualPolicy(base, learned, cfg.residual.scale, name="current")
+                return ResidualPolicy(base, learned, cfg.residual.scale, name="current",
+                                      envelope=cfg.residual.envelope)
         rows, _ = run_landing(policy, e.scenario, e.episodes_per_scenario, e.seed,
                               cfg.env.kwargs.get("config"))
         out = {"return": float(np.mean([r["return"] for r in rows])),
