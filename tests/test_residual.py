@@ -125,3 +125,75 @@ def test_residual_bad_input(tmp_path):
         load_train_config(write(tmp_path, both))
     with pytest.raises(ConfigError, match="residual.scale"):
         load_train_config(write(tmp_path, {"algo": "ppo", "residual": {"scale": 5.0}}))
+
+
+def test_the_envelope_keeps_the_correction_within_the_track_and_off_after_capture():
+    """``envelope: true``: before capture within intercept's braking limits, after it none."""
+    from envs import make_sb3_vec_env
+    from envs.landing import decode, speed_action
+
+    n = 6
+    plain = make_sb3_vec_env(LANDING, n, seed=3, scenario="default", config=SMALL)
+    wrapped = ResidualVecEnv(make_sb3_vec_env(LANDING, n, seed=3, scenario="default",
+                                              config=SMALL), "intercept", 0.5, LANDING,
+                             envelope=True)
+    base = make_base("intercept", plain.task, LANDING)
+    o1, o2 = plain.reset(), wrapped.reset()
+    corr = np.array([[0.0], [1.0], [0.0], [-1.0], [0.05], [1.0]], np.float32)
+    start = np.ones(n, dtype=bool)
+    clipped = after_capture = 0
+    for _ in range(600):
+        a, _ = base.predict(o1, episode_start=start)
+        o = decode(o1.astype(np.float64))
+        lo, hi = base.track_limits(base.cart_x(o))
+        sent = combine(a, corr, 0.5, base.action_lo, base.action_hi)
+        captured = o["contact"] > 0.5
+        # after capture the base alone; before, never beyond the braking limits
+        assert np.array_equal(sent[captured], a[captured])
+        free = ~captured
+        assert np.all(sent[free, 0] <= speed_action(hi, plain.task.cfg.control)[free, 0] + 1e-6)
+        assert np.all(sent[free, 0] >= speed_action(lo, plain.task.cfg.control)[free, 0] - 1e-6)
+        clipped += int(np.sum(free & (np.abs(sent[:, 0] - np.clip(a[:, 0] + 0.5 * corr[:, 0],
+                                                                   -1, 1)) > 1e-6)))
+        after_capture += int(captured.sum())
+        o1, r1, d1, _ = plain.step(sent)
+        o2, r2, d2, _ = wrapped.step(corr)
+        assert np.array_equal(o1, o2) and np.array_equal(r1, r2) and np.array_equal(d1, d2)
+        start = d1
+    assert after_capture > 0 and clipped > 0, (after_capture, clipped)  # both limits hit
+    # without the envelope the same correction is added after capture too
+    raw = combine(np.zeros((1, 1)), np.ones((1, 1)), 0.5)
+    assert raw[0, 0] == pytest.approx(0.5)
+
+
+def test_models_name_their_envelope(tmp_path):
+    """A residual model's metadata carries ``envelope``; older ones (none) mean off."""
+    from agents.policies import make_policy
+    from envs.landing import LandingTask
+
+    task = LandingTask(2, "nominal", SMALL)
+    policy = make_policy("pretrained:landing-ppo", task, LANDING)
+    assert isinstance(policy, ResidualPolicy) and policy.envelope is False
+    sac = make_policy("pretrained:landing-sac", task, LANDING)
+    assert isinstance(sac, ResidualPolicy) and sac.envelope is True and sac.scale == 0.02
+
+
+@pytest.mark.parametrize("name", ["landing-ppo", "landing-sac", "takeoff-sac"])
+def test_shipped_models_match_their_configs(name):
+    """Each shipped model was made by its shipped config (algorithm, task, residual)."""
+    import json
+    from pathlib import Path
+
+    from training.config import load_train_config
+
+    root = Path(__file__).resolve().parents[1]
+    meta = json.loads((root / "agents" / "pretrained" / f"{name}.json").read_text())
+    cfg = load_train_config(root / "configs" / f"{name.replace('-', '_')}.yaml")
+    assert meta["algo"] == cfg.algo and meta["env_id"] == cfg.env.id
+    assert meta["seed"] == cfg.seed and meta["env_kwargs"] == cfg.env.kwargs
+    res = meta.get("residual")
+    if cfg.residual.base is None:
+        assert res is None
+    else:
+        assert res["base"] == cfg.residual.base and res["scale"] == cfg.residual.scale
+        assert res.get("envelope", False) == cfg.residual.envelope
