@@ -166,7 +166,7 @@ def test_the_envelope_keeps_the_correction_within_the_track_and_off_after_captur
     assert raw[0, 0] == pytest.approx(0.5)
 
 
-def test_models_name_their_envelope(tmp_path):
+def test_models_name_their_envelope():
     """A residual model's metadata carries ``envelope``; older ones (none) mean off."""
     from agents.policies import make_policy
     from envs.landing import LandingTask
