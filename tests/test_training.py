@@ -47,6 +47,24 @@ def same_params(a, b):
     return pa.keys() == pb.keys() and all(torch.equal(pa[k], pb[k]) for k in pa)
 
 
+def torch_state(path):
+    """Every torch file SB3 saved in a model: parameters, optimisers, entropy coefficient."""
+    with zipfile.ZipFile(path) as z:
+        return {n: torch.load(io.BytesIO(z.read(n)), map_location="cpu")
+                for n in z.namelist() if n.endswith(".pth")}
+
+
+def same_tree(a, b):
+    if isinstance(a, torch.Tensor) or isinstance(b, torch.Tensor):
+        return isinstance(a, torch.Tensor) and isinstance(b, torch.Tensor) and torch.equal(a, b)
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(
+            same_tree(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)):
+        return type(a) is type(b) and len(a) == len(b) and all(map(same_tree, a, b))
+    return a == b
+
+
 def write(tmp_path, name, data):
     path = tmp_path / name
     path.write_text(yaml.safe_dump(data))
@@ -91,10 +109,28 @@ def test_smoke_run_of_each_shipped_config_writes_the_run_folder(tmp_path, config
     assert png.read_bytes()[:4] == b"\x89PNG"
 
 
-@pytest.mark.parametrize("residual", [None, {"base": "intercept", "scale": 0.2}])
-def test_kill_and_resume_loses_nothing_and_same_seed_same_checkpoint(tmp_path, residual):
-    data = SMALL_PPO if residual is None else {**SMALL_PPO, "residual": residual}
+# residual SAC as landing_sac.yaml has it (envelope, critic warm-up that ends after the first
+# checkpoint, slower actor), with a learned entropy coefficient: the replay buffer, both
+# optimisers' and the entropy coefficient's state must come back from a checkpoint
+SMALL_SAC = {
+    "algo": "sac",
+    "env": SMALL_PPO["env"],
+    "seed": 3, "total_timesteps": 1024, "checkpoint_every": 512,
+    "policy": {"net_arch": [16, 16], "log_std_init": -1.0},
+    "residual": {"base": "intercept", "scale": 0.02, "envelope": True},
+    "algo_kwargs": {"buffer_size": 2048, "learning_starts": 128, "batch_size": 64,
+                    "gradient_steps": 2, "ent_coef": "auto", "actor_warmup_steps": 640,
+                    "actor_lr_factor": 0.1},
+    "eval": {"every": 512, "scenario": "random:123:2"},
+}
+
+
+@pytest.mark.parametrize("data", [
+    SMALL_PPO, {**SMALL_PPO, "residual": {"base": "intercept", "scale": 0.2}}, SMALL_SAC,
+], ids=["ppo", "residual-ppo", "residual-sac"])
+def test_kill_and_resume_loses_nothing_and_same_seed_same_checkpoint(tmp_path, data):
     cfg = write(tmp_path, "small.yaml", data)
+    step, total = data["checkpoint_every"], data["total_timesteps"]
     a = tmp_path / "a"
     r = train("--config", str(cfg), "--run-dir", str(a))
     assert r.returncode == 0, r.stderr[-3000:]
@@ -103,7 +139,7 @@ def test_kill_and_resume_loses_nothing_and_same_seed_same_checkpoint(tmp_path, r
     proc = subprocess.Popen([sys.executable, "-m", "training.train", "--no-progress",
                              "--config", str(cfg), "--run-dir", str(b)], cwd=ROOT,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    first = b / "checkpoints" / "step_000000002048"
+    first = b / "checkpoints" / f"step_{step:012d}"
     deadline = time.time() + 300
     while not (first / "state.npz").exists() and time.time() < deadline and proc.poll() is None:
         time.sleep(0.05)
@@ -113,22 +149,24 @@ def test_kill_and_resume_loses_nothing_and_same_seed_same_checkpoint(tmp_path, r
     r = train("--resume", str(b))
     assert r.returncode == 0, r.stderr[-3000:]
     # same seed, same checkpoint; resumed = uninterrupted, bit for bit
-    assert same_params(a / "checkpoints" / "step_000000002048" / "model.zip",
-                       first / "model.zip")
-    with np.load(a / "checkpoints" / "step_000000002048" / "state.npz") as za, \
-            np.load(first / "state.npz") as zb:
-        assert za.files == zb.files
-        bad = [k for k in za.files if not np.array_equal(
-            za[k], zb[k], equal_nan=za[k].dtype.kind in "fc")]
-        assert not bad
+    for name in (f"step_{step:012d}", f"step_{total:012d}"):
+        ca, cb = a / "checkpoints" / name, b / "checkpoints" / name
+        sa, sb = torch_state(ca / "model.zip"), torch_state(cb / "model.zip")
+        assert "policy.pth" in sa and sa.keys() == sb.keys()
+        assert [n for n in sa if not same_tree(sa[n], sb[n])] == []
+        with np.load(ca / "state.npz") as za, np.load(cb / "state.npz") as zb:
+            assert za.files == zb.files
+            bad = [k for k in za.files if not np.array_equal(
+                za[k], zb[k], equal_nan=za[k].dtype.kind in "fc")]
+            assert not bad
     assert same_params(a / "final_model.zip", b / "final_model.zip")
-    assert json.loads((b / "final_model.json").read_text())["num_timesteps"] == 4096
+    assert json.loads((b / "final_model.json").read_text())["num_timesteps"] == total
     # and a different seed gives a different policy
     c = tmp_path / "c"
     r = train("--config", str(cfg), "--run-dir", str(c), "--seed", "4", "--total-timesteps",
-              "2048")
+              str(step))
     assert r.returncode == 0
-    assert not same_params(a / "checkpoints" / "step_000000002048" / "model.zip",
+    assert not same_params(a / "checkpoints" / f"step_{step:012d}" / "model.zip",
                            c / "final_model.zip")
 
 
