@@ -16,6 +16,8 @@ import pytest
 import torch
 import yaml
 
+from training.train import checkpoint_dir
+
 ROOT = Path(__file__).resolve().parents[1]
 SMALL_PPO = {
     "algo": "ppo",
@@ -37,16 +39,6 @@ def train(*args, timeout=600):
                           capture_output=True, text=True, timeout=timeout, cwd=ROOT)
 
 
-def policy_params(path):
-    with zipfile.ZipFile(path) as z:
-        return torch.load(io.BytesIO(z.read("policy.pth")), map_location="cpu")
-
-
-def same_params(a, b):
-    pa, pb = policy_params(a), policy_params(b)
-    return pa.keys() == pb.keys() and all(torch.equal(pa[k], pb[k]) for k in pa)
-
-
 def torch_state(path):
     """Every torch file SB3 saved in a model: parameters, optimisers, entropy coefficient."""
     with zipfile.ZipFile(path) as z:
@@ -63,6 +55,10 @@ def same_tree(a, b):
     if isinstance(a, (list, tuple)):
         return type(a) is type(b) and len(a) == len(b) and all(map(same_tree, a, b))
     return a == b
+
+
+def same_params(a, b):
+    return same_tree(torch_state(a)["policy.pth"], torch_state(b)["policy.pth"])
 
 
 def write(tmp_path, name, data):
@@ -139,7 +135,7 @@ def test_kill_and_resume_loses_nothing_and_same_seed_same_checkpoint(tmp_path, d
     proc = subprocess.Popen([sys.executable, "-m", "training.train", "--no-progress",
                              "--config", str(cfg), "--run-dir", str(b)], cwd=ROOT,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    first = b / "checkpoints" / f"step_{step:012d}"
+    first = checkpoint_dir(b, step)
     deadline = time.time() + 300
     while not (first / "state.npz").exists() and time.time() < deadline and proc.poll() is None:
         time.sleep(0.05)
@@ -149,8 +145,8 @@ def test_kill_and_resume_loses_nothing_and_same_seed_same_checkpoint(tmp_path, d
     r = train("--resume", str(b))
     assert r.returncode == 0, r.stderr[-3000:]
     # same seed, same checkpoint; resumed = uninterrupted, bit for bit
-    for name in (f"step_{step:012d}", f"step_{total:012d}"):
-        ca, cb = a / "checkpoints" / name, b / "checkpoints" / name
+    for n in (step, total):
+        ca, cb = checkpoint_dir(a, n), checkpoint_dir(b, n)
         sa, sb = torch_state(ca / "model.zip"), torch_state(cb / "model.zip")
         assert "policy.pth" in sa and sa.keys() == sb.keys()
         assert [n for n in sa if not same_tree(sa[n], sb[n])] == []
@@ -166,7 +162,7 @@ def test_kill_and_resume_loses_nothing_and_same_seed_same_checkpoint(tmp_path, d
     r = train("--config", str(cfg), "--run-dir", str(c), "--seed", "4", "--total-timesteps",
               str(step))
     assert r.returncode == 0
-    assert not same_params(a / "checkpoints" / f"step_{step:012d}" / "model.zip",
+    assert not same_params(checkpoint_dir(a, step) / "model.zip",
                            c / "final_model.zip")
 
 

@@ -297,11 +297,16 @@ def make_callback(run: Path, cfg: TrainConfig, venv: Any, state: dict[str, Any])
     return RunCallback()
 
 
+def checkpoint_dir(run: Path, step: int) -> Path:
+    """Where the checkpoint at ``step`` agent steps lives (zero-padded: sorts by step)."""
+    return run / "checkpoints" / f"step_{step:012d}"
+
+
 def save_checkpoint(run: Path, model: Any, venv: Any, cfg: TrainConfig,
                     state: dict[str, Any]) -> Path:
     """``checkpoints/step_<N>/``: model, normaliser and the exact training state."""
     step = int(model.num_timesteps)
-    final = run / "checkpoints" / f"step_{step:012d}"
+    final = checkpoint_dir(run, step)
     tmp = Path(tempfile.mkdtemp(dir=run / "checkpoints", prefix=".tmp_"))
     save_policy(model, venv, cfg, tmp / "model.zip")
     arrays = {f"task.{k}": v for k, v in task_state(base_env(venv).task).items()}
