@@ -44,7 +44,8 @@ from typing import Any
 import numpy as np
 
 from envs.config import ConfigError, field_range
-from envs.physics.actuators import AILERON, ELEVATOR, THRUST
+from envs.physics import kernel
+from envs.physics.actuators import AILERON, ELEVATOR, THRUST, KernelController
 from envs.physics.frames import quat_to_matrix
 from envs.physics.model import PhysicsModel
 
@@ -126,13 +127,16 @@ def check_settings(settings: dict[str, np.ndarray]) -> None:
                               f"[{lo}, {hi}]")
 
 
-class Autopilot:
+class Autopilot(KernelController):
     """The landing autopilot of N copies (a :class:`~envs.physics.actuators.Controller`).
 
     ``plane_alt_m``: height of the platform plane above the rails (the landing surface);
     ``contact_rel``: the contact point P in the body frame, from the centre of mass.
     Copies start inactive (neutral controls: the papers' fixed-control UAV); :meth:`reset`
-    arms copies with their approach and settings.
+    arms copies with their approach and settings. The loops' memory is one array
+    ``memory`` ``(5, N)``: whether the flare has begun (0/1), the climb-rate and airspeed
+    integrators and the two error records (:data:`~envs.physics.kernel.AUTOPILOT_MEMORY`),
+    shared with the compiled path, which runs the same law inside the physics step.
     """
 
     def __init__(self, n: int, plane_alt_m: Any, contact_rel: tuple[float, float, float],
@@ -147,9 +151,70 @@ class Autopilot:
         defaults = AutopilotConfig()
         self.k = {name: np.full(n, float(getattr(defaults, name))) for name in GAINS}
         for name in ("aim_x", "glide", "airspeed", "sink", "theta0", "de0", "thrust_trim",
-                     "tau", "h0", "climb_int", "speed_int", "glide_err", "speed_err"):
+                     "tau", "h0"):
             setattr(self, name, np.zeros(n))
-        self.flaring = np.zeros(n, dtype=bool)
+        self.memory = np.zeros((len(kernel.AUTOPILOT_MEMORY), n))
+        self._rows: tuple[np.ndarray] | None = None  # the kernel's rows, until a reset
+
+    # ---- the loops' memory, by name (rows of ``memory``) ---------------------------------
+    @property
+    def flaring(self) -> np.ndarray:
+        """Copies whose flare has begun (latched once entered)."""
+        return self.memory[0] != 0.0
+
+    @property
+    def climb_int(self) -> np.ndarray:
+        return self.memory[1]
+
+    @property
+    def speed_int(self) -> np.ndarray:
+        return self.memory[2]
+
+    @property
+    def glide_err(self) -> np.ndarray:
+        """Largest glide-path height error before the flare, inside the error window [m]."""
+        return self.memory[3]
+
+    @property
+    def speed_err(self) -> np.ndarray:
+        """Largest airspeed error inside the error window [m/s]."""
+        return self.memory[4]
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        """Every per-copy array of the autopilot (set-up, gains, memory), by name."""
+        out = {key: v.copy() for key, v in vars(self).items() if isinstance(v, np.ndarray)}
+        out.update({f"k.{name}": v.copy() for name, v in self.k.items()})
+        return out
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        """Restore :meth:`get_state` (an autopilot of the same size)."""
+        own = self.get_state()
+        if set(state) != set(own):
+            raise ValueError(f"autopilot state with keys {sorted(set(state) ^ set(own))} "
+                             "missing or extra is not allowed")
+        for key, value in state.items():
+            if np.shape(value) != own[key].shape:
+                raise ValueError(f"autopilot state {key} of shape {np.shape(value)} is not "
+                                 f"allowed: the autopilot has {own[key].shape}")
+            target = self.k[key[2:]] if key.startswith("k.") else getattr(self, key)
+            target[...] = value
+        self._rows = None
+
+    def kernel_law(self) -> tuple[np.ndarray, np.ndarray]:
+        """Rows ``(N, K)`` of :data:`~envs.physics.kernel.AUTOPILOT_SETUP` and gains, memory."""
+        if self._rows is None:
+            n = self.n
+            setup = {"plane": self.plane, "mg": self.mg, "g": self.g,
+                     "active": self.active.astype(float), "thrust0": self.thrust0,
+                     "aim_x": self.aim_x, "glide": self.glide, "airspeed": self.airspeed,
+                     "sink": self.sink, "theta0": self.theta0, "de0": self.de0,
+                     "thrust_trim": self.thrust_trim, "tau": self.tau, "h0": self.h0,
+                     "c0": self.contact[0], "c1": self.contact[1], "c2": self.contact[2]}
+            cols = [setup[name] for name in kernel.AUTOPILOT_SETUP]
+            cols += [self.k[name] for name in GAINS]
+            self._rows = (np.ascontiguousarray(np.stack(
+                [np.broadcast_to(np.asarray(c, dtype=float), (n,)) for c in cols], axis=1)),)
+        return self._rows[0], self.memory
 
     # ---- set-up -------------------------------------------------------------------------
     def reset(self, idx: Any, approach: Approach | None, settings: dict[str, np.ndarray],
@@ -165,9 +230,8 @@ class Autopilot:
         for name in GAINS:
             self.k[name][idx] = settings.get(name, getattr(defaults, name))
         self.thrust0[idx] = thrust0
-        for name in ("climb_int", "speed_int", "glide_err", "speed_err"):
-            getattr(self, name)[idx] = 0.0
-        self.flaring[idx] = False
+        self.memory[:, idx] = 0.0
+        self._rows = None
         if approach is None:
             self.active[idx] = False
             return
@@ -199,8 +263,9 @@ class Autopilot:
         sub.n = int(idx.size)
         for key, v in self.__dict__.items():
             if isinstance(v, np.ndarray):
-                setattr(sub, key, v[idx].copy())
+                setattr(sub, key, v[..., idx].copy())  # per copy along the last axis
         sub.k = {name: v[idx].copy() for name, v in self.k.items()}
+        sub._rows = None
         return sub
 
     # ---- measurements -------------------------------------------------------------------
@@ -232,22 +297,24 @@ class Autopilot:
         roll = np.arctan2(r[7], r[8])
         p_rate, q_rate = uav[10], uav[11]
         # longitudinal: glide path, then the flare
-        self.flaring |= self.active & (h <= k["flare_height_m"])
+        mem = self.memory
+        mem[0] = np.where(self.active & (h <= k["flare_height_m"]), 1.0, mem[0])
+        flaring = mem[0] != 0.0
         err_h = h - self.path_height_m(x_p)
         cmd_path = -self.sink - k["path_gain_ps"] * err_h
         cmd_flare = -(np.maximum(h, 0.0) + self.h0) / np.where(self.tau > 0, self.tau, 1.0)
-        climb_cmd = np.where(self.flaring, cmd_flare, cmd_path)
+        climb_cmd = np.where(flaring, cmd_flare, cmd_path)
         e_climb = climb_cmd - climb
         v_ref = np.maximum(self.airspeed, 1.0)
         ff = (climb_cmd + self.sink) / v_ref
         theta_cmd = self.theta0 + ff + k["climb_kp_radspm"] * e_climb + \
-            k["climb_ki_radpm"] * self.climb_int
+            k["climb_ki_radpm"] * mem[1]
         lim = k["pitch_limit_rad"]
         theta_cmd = np.clip(theta_cmd, -lim, lim)
         elevator = self.de0 - k["pitch_kp"] * (theta_cmd - pitch) + k["pitch_kd_s"] * q_rate
         e_speed = self.airspeed - speed
         thrust = self.thrust_trim + self.mg * ff + k["airspeed_kp_Nspm"] * e_speed + \
-            k["airspeed_ki_Npm"] * self.speed_int
+            k["airspeed_ki_Npm"] * mem[2]
         # lateral: cross-track by bank-to-turn, wings level near the platform
         w = k["lateral_omega_radps"]
         a_cmd = -w * w * y_p - 2.0 * k["lateral_zeta"] * w * v[1]
@@ -259,15 +326,11 @@ class Autopilot:
         aileron = k["roll_kp"] * (bank_cmd - roll) - k["roll_kd_s"] * p_rate
         # integrators (clamped: anti-windup), error records
         on = self.active if captured is None else self.active & ~captured
-        self.climb_int = np.where(on, np.clip(self.climb_int + e_climb * dt, -2.0, 2.0),
-                                  self.climb_int)
-        self.speed_int = np.where(on, np.clip(self.speed_int + e_speed * dt, -5.0, 5.0),
-                                  self.speed_int)
+        mem[1] = np.where(on, np.clip(mem[1] + e_climb * dt, -2.0, 2.0), mem[1])
+        mem[2] = np.where(on, np.clip(mem[2] + e_speed * dt, -5.0, 5.0), mem[2])
         window = on & (h <= k["error_window_m"])
-        self.glide_err = np.where(window & ~self.flaring,
-                                  np.maximum(self.glide_err, np.abs(err_h)), self.glide_err)
-        self.speed_err = np.where(window, np.maximum(self.speed_err, np.abs(e_speed)),
-                                  self.speed_err)
+        mem[3] = np.where(window & ~flaring, np.maximum(mem[3], np.abs(err_h)), mem[3])
+        mem[4] = np.where(window, np.maximum(mem[4], np.abs(e_speed)), mem[4])
         out = np.empty((3, self.n))
         out[ELEVATOR] = np.where(on, elevator, np.where(self.active, k["rollout_elevator_rad"],
                                                         0.0))

@@ -29,19 +29,22 @@ of its wall-clock time spent inside the environment's ``step`` (base controller 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import platform
 import sys
 import time
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from envs.physics import LauncherSim, Phase, load_params, rest_state, uav_flight_state
+from envs.physics import LauncherSim, Phase, kernel, load_params, rest_state, uav_flight_state
 from envs.physics.prediction import predict_touchdown
 from envs.physics.reference import simulate_reference
+from envs.registry import LANDING_V1
 from evaluation.io import write_json
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -72,20 +75,43 @@ def landing_batch(n: int, seed: int = 0) -> tuple[LauncherSim, np.ndarray]:
     return sim, y
 
 
-def bench_physics(n: int, substeps: int | None = None, repeats: int = 3) -> dict[str, Any]:
+@contextlib.contextmanager
+def backend(name: str | None) -> Iterator[None]:
+    """Simulators built inside use the physics backend ``name`` (``None``: the default)."""
+    old = os.environ.get("MAGLAUNCH_BACKEND")
+    if name is not None:
+        os.environ["MAGLAUNCH_BACKEND"] = name
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop("MAGLAUNCH_BACKEND", None)
+        else:
+            os.environ["MAGLAUNCH_BACKEND"] = old
+
+
+def backends() -> tuple[str, ...]:
+    """The physics backends of this installation, NumPy first."""
+    return ("numpy", "compiled") if kernel.AVAILABLE else ("numpy",)
+
+
+def bench_physics(n: int, substeps: int | None = None, repeats: int = 3,
+                  backend_name: str | None = None) -> dict[str, Any]:
     """Time ``substeps`` physics steps of N copies (best of ``repeats``)."""
     substeps = substeps or 500  # 1 s simulated: copies are free, then captured
     best = np.inf
     for r in range(repeats):
-        sim, y = landing_batch(n, seed=r)
+        with backend(backend_name):
+            sim, y = landing_batch(n, seed=r)
         sim.step(0.0, substeps=10)  # warm-up: first allocations
         t0 = time.perf_counter()
         sim.step(0.0, substeps=substeps)
         best = min(best, time.perf_counter() - t0)
     captured = float(np.mean(~np.isnan(sim.events.touchdown_time_s)))
     rate = n * substeps / best
-    return {"num_envs": n, "substeps_per_s": rate, "sim_s_per_s": rate * sim.dt,
-            "wall_s": best, "substeps": substeps, "captured_fraction": captured}
+    return {"num_envs": n, "backend": sim.backend, "substeps_per_s": rate,
+            "sim_s_per_s": rate * sim.dt, "wall_s": best, "substeps": substeps,
+            "captured_fraction": captured}
 
 
 def bench_reference(t_end: float = 1.0, rtol: float = 1e-6, atol: float = 1e-9
@@ -101,13 +127,15 @@ def bench_reference(t_end: float = 1.0, rtol: float = 1e-6, atol: float = 1e-9
             "touchdown_time_s": res.events.get("touchdown_time_s")}
 
 
-def bench_env(task_name: str, n: int, seconds: float = 3.0) -> dict[str, Any]:
+def bench_env(task_name: str, n: int, seconds: float = 3.0,
+              backend_name: str | None = None) -> dict[str, Any]:
     """Agent steps per second of a task's batch (random actions, autoreset as SB3 does)."""
     from envs.landing import LandingTask
     from envs.takeoff import TakeoffTask
 
-    task = LandingTask(n) if task_name == "landing" else LandingTask(n, version="v1") \
-        if task_name == "landing-v1" else TakeoffTask(n)
+    with backend(backend_name):
+        task = LandingTask(n) if task_name == "landing" else LandingTask(n, version="v1") \
+            if task_name == "landing-v1" else TakeoffTask(n)
     rng = np.random.default_rng(0)
     obs = task.reset(np.arange(n), list(range(n)), None)
 
@@ -128,7 +156,36 @@ def bench_env(task_name: str, n: int, seconds: float = 3.0) -> dict[str, Any]:
         wall = time.perf_counter() - t0
         if wall >= seconds or (task_name == "takeoff" and steps >= 1):
             break
-    return {"num_envs": n, "steps_per_s": n * steps / wall, "wall_s": wall, "steps": steps}
+    return {"num_envs": n, "backend": task.sim.backend, "steps_per_s": n * steps / wall,
+            "wall_s": wall, "steps": steps}
+
+
+def bench_gym(env_id: str = LANDING_V1, seconds: float = 3.0,
+              backend_name: str | None = None) -> dict[str, Any]:
+    """Steps per second of one ``gymnasium.make`` environment (all its wrappers)."""
+    import gymnasium as gym
+
+    import envs  # noqa: F401  (registers the ids)
+
+    with backend(backend_name):
+        env = gym.make(env_id)
+    space = env.action_space
+    space.seed(0)
+    env.reset(seed=0)
+    steps, episodes, t0 = 0, 0, time.perf_counter()
+    while True:
+        _, _, term, trunc, _ = env.step(space.sample())
+        steps += 1
+        if term or trunc:
+            episodes += 1
+            env.reset()
+        wall = time.perf_counter() - t0
+        if wall >= seconds:
+            break
+    used = env.unwrapped.task.sim.backend
+    env.close()
+    return {"env_id": env_id, "backend": used, "steps_per_s": steps / wall, "wall_s": wall,
+            "steps": steps, "episodes": episodes}
 
 
 def bench_ppo(config: str | Path = ROOT / "configs" / "landing_ppo.yaml",
@@ -200,36 +257,42 @@ def main(argv: list[str] | None = None) -> int:
     sizes = _sizes(ap, "--num-envs", args.num_envs)
     env_sizes = _sizes(ap, "--env-num-envs", args.env_num_envs)
 
+    kinds = backends()
     physics = []
-    print(f"{'N':>6} {'env.substeps/s':>16} {'sim s/s':>10} {'captured':>9}")
+    print("physics, copy-substeps/s (" + " | ".join(kinds) + ")")
+    print(f"{'N':>6} " + " ".join(f"{k:>14}" for k in kinds) + f" {'ratio':>7} {'captured':>9}")
     for n in sizes:
-        r = bench_physics(n)
-        physics.append(r)
-        print(f"{n:>6} {r['substeps_per_s']:>16,.0f} {r['sim_s_per_s']:>10.1f} "
-              f"{r['captured_fraction']:>9.2f}")
+        rows = [bench_physics(n, backend_name=k) for k in kinds]
+        physics.extend(rows)
+        print(f"{n:>6} " + " ".join(f"{r['substeps_per_s']:>14,.0f}" for r in rows)
+              + f" {rows[-1]['substeps_per_s'] / rows[0]['substeps_per_s']:>7.1f}"
+              f" {rows[-1]['captured_fraction']:>9.2f}")
     ref = bench_reference()
     print(f"reference solve_ivp (RK45, rtol {ref['rtol']:g}), one copy: "
           f"{ref['sim_s_per_s']:.3f} sim s/s ({ref['nfev']} evaluations for {ref['sim_s']} s)")
     for r in physics:
         r["ratio_to_reference"] = r["sim_s_per_s"] / ref["sim_s_per_s"]
-        print(f"  N = {r['num_envs']:>5}: {r['ratio_to_reference']:,.0f} x the reference")
+    print("  " + ", ".join(f"N = {r['num_envs']} {r['backend']}: "
+                           f"{r['ratio_to_reference']:,.0f} x" for r in physics)
+          + " the reference")
     out: dict[str, Any] = {"physics": physics, "reference": ref, "machine": machine()}
     if not args.no_envs:
         out["envs"] = {}
+        print("environments, agent steps/s (" + " | ".join(kinds) + ")")
         for task_name in ("landing", "landing-v1", "takeoff"):
             rows = []
             for n in env_sizes:
-                r = bench_env(task_name, n)
-                rows.append(r)
-                rate = r["steps_per_s"]
-                shown = f"{rate:>10,.0f}" if rate >= 100 else f"{rate:>10.2f}"
-                print(f"{task_name:>8} N = {n:>5}: {shown} agent steps/s")
+                pair = [bench_env(task_name, n, backend_name=k) for k in kinds]
+                rows.extend(pair)
+                print(f"{task_name:>10} N = {n:>5}: " + " ".join(
+                    f"{_rate(r['steps_per_s']):>10}" for r in pair)
+                    + f" {pair[-1]['steps_per_s'] / pair[0]['steps_per_s']:>7.1f}")
             out["envs"][task_name] = rows
-        if "landing-v1" in out["envs"]:
-            for r0, r1 in zip(out["envs"]["landing"], out["envs"]["landing-v1"], strict=True):
-                r1["ratio_to_v0"] = r1["steps_per_s"] / r0["steps_per_s"]
-                print(f"landing-v1 / landing-v0 at N = {r1['num_envs']:>5}: "
-                      f"{r1['ratio_to_v0']:.2f}")
+        gym_rows = [bench_gym(backend_name=k) for k in kinds]
+        out["envs"]["gymnasium.make"] = gym_rows
+        print(f"gymnasium.make({LANDING_V1!r}), one env: " + " ".join(
+            f"{_rate(r['steps_per_s']):>10}" for r in gym_rows)
+            + f" {gym_rows[-1]['steps_per_s'] / gym_rows[0]['steps_per_s']:>7.1f}")
     if args.ppo:
         r = bench_ppo()
         out["ppo"] = r
@@ -240,6 +303,10 @@ def main(argv: list[str] | None = None) -> int:
         write_json(args.json, out)
         print(f"wrote {args.json}")
     return 0
+
+
+def _rate(rate: float) -> str:
+    return f"{rate:,.0f}" if rate >= 100 else f"{rate:.2f}"
 
 
 def _soak(ap: argparse.ArgumentParser, args: argparse.Namespace) -> int:

@@ -10,6 +10,7 @@ import sys
 import numpy as np
 import pytest
 
+from envs.physics import kernel
 from envs.recording import load_trajectory
 from evaluation.reproduce_paper import CASES, SETS, print_table, write_outputs
 
@@ -78,16 +79,21 @@ def test_benchmark_json(tmp_path):
             "--json", str(out))
     assert r.returncode == 0, r.stderr
     data = json.loads(out.read_text())
-    assert [p["num_envs"] for p in data["physics"]] == [2, 8]
+    kinds = ["numpy", "compiled"] if kernel.AVAILABLE else ["numpy"]
+    assert [(p["num_envs"], p["backend"]) for p in data["physics"]] == [
+        (n, k) for n in (2, 8) for k in kinds]
     for p in data["physics"]:
         assert p["substeps_per_s"] > 0 and p["sim_s_per_s"] == pytest.approx(
             p["substeps_per_s"] * 0.002)
         assert p["captured_fraction"] > 0.5  # the timed window includes captures
     assert data["reference"]["sim_s_per_s"] > 0
     assert "x the reference" in r.stdout
-    for task in ("landing", "takeoff"):
-        assert [e["num_envs"] for e in data["envs"][task]] == [2]
-        assert data["envs"][task][0]["steps_per_s"] > 0
+    for task in ("landing", "landing-v1", "takeoff"):
+        assert [(e["num_envs"], e["backend"]) for e in data["envs"][task]] == [
+            (2, k) for k in kinds]
+        assert all(e["steps_per_s"] > 0 for e in data["envs"][task])
+    gym = data["envs"]["gymnasium.make"]
+    assert [e["backend"] for e in gym] == kinds and all(e["steps"] > 0 for e in gym)
 
 
 @pytest.mark.parametrize("bad", ["0,4", "a,b", ""])

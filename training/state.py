@@ -39,6 +39,9 @@ _SCALARS = {"task": ("_hist_pos",), "sim": ("_lagging",)}
 def task_state(task: Any) -> dict[str, np.ndarray]:
     """Every array of a batched task (and its simulator) by dotted name."""
     out: dict[str, np.ndarray] = {}
+    pilot = getattr(task, "autopilot", None)
+    if pilot is not None:  # Landing-v1: the UAV's autopilot declares its own state
+        out.update({f"autopilot.{k}": v for k, v in pilot.get_state().items()})
     for owner_name, owner in _owners(task).items():
         for key, value in vars(owner).items():
             if isinstance(value, np.ndarray) and value.dtype != object:
@@ -58,8 +61,13 @@ def load_task_state(task: Any, state: dict[str, np.ndarray]) -> None:
     """Restore :func:`task_state` into a task built with the same settings."""
     owners = _owners(task)
     values = dict(task.sim.model.params.values)
+    pilot = {k.partition(".")[2]: v for k, v in state.items() if k.startswith("autopilot.")}
+    if pilot:
+        task.autopilot.set_state(pilot)
     for name, value in state.items():
         owner_name, _, key = name.partition(".")
+        if owner_name == "autopilot":
+            continue
         if owner_name == "params":
             values[key] = np.array(value)
             continue

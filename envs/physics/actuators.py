@@ -42,6 +42,18 @@ class Controller(Protocol):
         """The controller of copies ``idx`` (its per-copy memory copied)."""
 
 
+class KernelController:
+    """A :class:`Controller` whose law the compiled physics path runs itself.
+
+    ``kernel_law()`` returns the law's per-copy rows ``(N, K)`` and its memory ``(M, N)``
+    (the layout of :mod:`envs.physics.kernel`'s autopilot); the kernel updates the memory in
+    place, so the controller's own NumPy ``command`` and the kernel share one state.
+    """
+
+    def kernel_law(self) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+
 def neutral(model: PhysicsModel, n: int) -> np.ndarray:
     """The papers' fixed controls ``(3, n)``: surfaces neutral, thrust ``uav.thrust_N``."""
     out = np.zeros((3, n))

@@ -22,14 +22,16 @@ same alone or in any batch (bit for bit). A non-finite state raises
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
 
+from . import kernel
 from . import quantities as qty
 from ._alloc import tune_malloc
-from .actuators import Actuators, Controller
+from .actuators import Actuators, Controller, KernelController
 from .dynamics import Aux, Inputs, Modes, derivative
 from .equilibrium import mount_uav, rest_state
 from .integrator import RK4
@@ -44,6 +46,24 @@ from .params import (
     load_params,
 )
 from .state import NX, Phase
+
+BACKENDS = ("compiled", "numpy")
+
+
+def resolve_backend(backend: str | None) -> str:
+    """The physics backend to use: ``backend``, else ``$MAGLAUNCH_BACKEND``, else the best."""
+    source = "backend"
+    if backend is None:
+        backend = os.environ.get("MAGLAUNCH_BACKEND") or None
+        source = "MAGLAUNCH_BACKEND"
+    if backend is None:
+        return "compiled" if kernel.AVAILABLE else "numpy"
+    if backend not in BACKENDS:
+        raise ValueError(f"{source} = {backend!r} is not allowed: one of {list(BACKENDS)}")
+    if backend == "compiled" and not kernel.AVAILABLE:
+        raise ValueError(f"{source} = 'compiled' is not allowed here: numba is not installed "
+                         "(pip install numba, or use 'numpy')")
+    return backend
 
 
 class NonFiniteStateError(FloatingPointError):
@@ -150,14 +170,21 @@ class LauncherSim:
         ``"point"``: the papers' capture spring-damper at the UAV's contact point P;
         ``"platform"``: the UAV's skid pads on the compliant platform with friction and a
         latch (docs/model.md).
+    backend
+        ``"compiled"``: the physics steps run in :mod:`envs.physics.kernel` (numba);
+        ``"numpy"``: in :mod:`envs.physics.dynamics`; ``None`` (default): the environment
+        variable ``MAGLAUNCH_BACKEND`` if set, else compiled where numba is installed.
     """
 
     def __init__(self, params: LauncherParams | BatchParams | str = "gabriel",
                  num_copies: int | None = None, overrides: dict[str, Any] | None = None, *,
-                 contact: bool = True, contact_model: str = "point"):
+                 contact: bool = True, contact_model: str = "point",
+                 backend: str | None = None):
         if contact_model not in ("point", "platform"):
             raise ValueError(f"contact_model = {contact_model!r} is not allowed: 'point' or "
                              "'platform'")
+        self.backend = resolve_backend(backend)
+        self._compiled: tuple[Any, ...] | None = None
         tune_malloc()
         bp = _as_batch(params, num_copies, overrides)
         self.params = bp.base
@@ -326,6 +353,9 @@ class LauncherSim:
                 raise ValueError(f"controls of shape {held.shape} are not allowed: a finite "
                                  f"(3, {n}) array of commands or a Controller")
         self.events.step_peak_reaction_force_N[:] = 0.0
+        if self.backend == "compiled":
+            self._step_compiled(u, held, controls, int(substeps))
+            return
         for _ in range(int(substeps)):
             if controls is not None:
                 h = self.dt + self._lag if self._lagging else self.dt
@@ -338,6 +368,68 @@ class LauncherSim:
         if self._ground:  # once per call: a falling UAV moves centimetres per control step
             self._ground_contact(self._y)
         if not np.isfinite(self._y).all():
+            bad = np.flatnonzero(~np.isfinite(self._y).all(axis=0))
+            raise NonFiniteStateError(bad, self.t)
+
+    def _kernel_inputs(self) -> tuple[Any, ...]:
+        """The compiled path's view of the model, rebuilt when the model changes."""
+        if self._compiled is None or self._compiled[0] is not self.model:
+            m = self.model
+            diag = (kernel.diagonal(m.I_s), kernel.diagonal(m.I_b), kernel.diagonal(m.I_G))
+            self._compiled = (m, kernel.pack(m), kernel.points(m.skid_rel),
+                              kernel.points(m.tip_rel), diag, np.zeros((3, self.n)),
+                              kernel.scratch(self.n), np.zeros(self.n, dtype=np.int64))
+        return self._compiled
+
+    def _step_compiled(self, u: Inputs, held: np.ndarray | None, controls: Any,
+                       substeps: int) -> None:
+        """:meth:`step` on the compiled path (same semantics, see envs.physics.kernel)."""
+        _, packed, skid, tips, diag, zeros, work, flags = self._kernel_inputs()
+        advance = kernel.advance_parallel if self.n >= kernel.PARALLEL_FROM else kernel.advance
+        modes, ev = self.modes, self.events
+        ev1 = tuple(getattr(ev, name) for name in kernel.EVENTS_1D)
+        ev3 = tuple(getattr(ev, name) for name in kernel.EVENTS_3D)
+        wind = zeros if u.wind_f is None else _plain(u.wind_f)
+        extra = zeros if u.uav_force_f is None else _plain(u.uav_force_f)
+        motor = _plain(u.motor_force_N)
+
+        def run(nsub: int, mode: int, ctrl: np.ndarray, finish: bool,
+                law: tuple[np.ndarray, np.ndarray] = (zeros, zeros)) -> int:
+            advance(
+                self._y, self.t, self._lag, modes.phase, self.armed, self._clearance,
+                modes.anchor_s, modes.cool_h_m, modes.cool_pitch, modes.cool_roll,
+                modes.cool_y_sums, modes.latched, modes.latch_anchor_s, modes.latch_q0,
+                self.seated_s, self.actuators.position, self.uav_x0, ev1, ev3, packed, skid,
+                tips, bool(modes.platform), bool(self._ground), diag, float(self.dt), int(nsub),
+                motor, wind, extra, mode, _plain(ctrl), bool(finish), work, flags, law[0],
+                law[1])
+            return int(np.bitwise_or.reduce(flags)) if self.n > 1 else int(flags[0])
+
+        status = 0
+        if controls is None:
+            status = run(substeps, kernel.CTRL_NONE, zeros, True)
+        elif held is not None:
+            status = run(substeps, kernel.CTRL_COMMAND, held, True)
+        elif isinstance(controls, KernelController):  # the autopilot, inside the kernel
+            rows, memory = controls.kernel_law()
+            if rows.shape[0] != self.n:
+                raise ValueError(f"controller of {rows.shape[0]} copies is not allowed: the "
+                                 f"simulator has {self.n}")
+            status = run(substeps, kernel.CTRL_AUTOPILOT, zeros, True, (rows, memory))
+        else:  # a Controller is asked at every physics step, as on the NumPy path
+            for s in range(substeps):
+                lagging = bool(self._lag.any())
+                h = self.dt + self._lag if lagging else self.dt
+                cmd = controls.command(self.t, self._y[13:], u.wind_f, h, modes.captured)
+                pos = self.actuators.update(self.model, cmd, h)
+                st = run(1, kernel.CTRL_POSITION, pos, s == substeps - 1)
+                if st & kernel.CHANGED:
+                    modes.refresh()
+                status |= st
+        if status & kernel.CHANGED:
+            modes.refresh()
+        self._lagging = False
+        if status & kernel.NONFINITE:
             bad = np.flatnonzero(~np.isfinite(self._y).all(axis=0))
             raise NonFiniteStateError(bad, self.t)
 
@@ -516,6 +608,13 @@ class LauncherSim:
             mag = np.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
             np.maximum(ev.peak_reaction_force_N, mag, out=ev.peak_reaction_force_N)
             np.maximum(ev.step_peak_reaction_force_N, mag, out=ev.step_peak_reaction_force_N)
+
+
+def _plain(a: np.ndarray) -> np.ndarray:
+    """A writeable C-contiguous float64 array (one machine-code signature of the kernel)."""
+    if a.dtype == np.float64 and a.flags.c_contiguous and a.flags.writeable:
+        return a
+    return np.array(a, dtype=np.float64, order="C")
 
 
 def _crossing(g0: np.ndarray, g1: np.ndarray) -> np.ndarray:

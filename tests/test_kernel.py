@@ -1,0 +1,157 @@
+"""The compiled physics path against the NumPy one (issue 14): parity, batching, selection."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents.policies import make_policy
+from envs.landing import LandingTask
+from envs.physics import LauncherSim, kernel
+from envs.physics.simulator import resolve_backend
+from envs.takeoff import TakeoffTask
+from evaluation.benchmark import landing_batch
+
+pytestmark = pytest.mark.skipif(not kernel.AVAILABLE, reason="numba is not installed")
+
+EVENTS = kernel.EVENTS_1D + kernel.EVENTS_3D
+
+
+def _batch(monkeypatch, backend, n, seed=0):
+    monkeypatch.setenv("MAGLAUNCH_BACKEND", backend)
+    sim, _ = landing_batch(n, seed)
+    assert sim.backend == backend
+    return sim
+
+
+def assert_parity(a: LauncherSim, b: LauncherSim, rtol: float = 1e-10) -> None:
+    """Same state within ``rtol`` of each row's scale, same phases, events in the same substep."""
+    ya, yb = a.state, b.state
+    scale = np.maximum(np.abs(ya).max(axis=1, keepdims=True), 1.0)
+    worst = float((np.abs(ya - yb) / scale).max())
+    assert worst <= rtol, f"state differs by {worst:.3g} of its scale"
+    np.testing.assert_array_equal(a.phase, b.phase)
+    np.testing.assert_array_equal(a.modes.latched, b.modes.latched)
+    np.testing.assert_allclose(a.t, b.t, rtol=0, atol=1e-12)
+    for name in EVENTS:
+        ea, eb = getattr(a.events, name), getattr(b.events, name)
+        np.testing.assert_array_equal(np.isnan(ea), np.isnan(eb), err_msg=name)
+        fin = np.isfinite(ea)
+        if name.endswith("_time_s"):  # the same substep, to far below one
+            np.testing.assert_allclose(ea[fin], eb[fin], rtol=0, atol=a.dt * 1e-6,
+                                       err_msg=name)
+        else:
+            np.testing.assert_allclose(ea[fin], eb[fin], rtol=1e-8, atol=1e-9, err_msg=name)
+
+
+def test_the_physics_benchmark_batch_agrees(monkeypatch):
+    """Approaches that touch down on the cart (point capture): 1 s, both paths."""
+    a, b = _batch(monkeypatch, "numpy", 48, 3), _batch(monkeypatch, "compiled", 48, 3)
+    for sim in (a, b):
+        sim.step(0.0, substeps=250)
+        sim.step(np.linspace(-200.0, 200.0, 48), substeps=250)
+    assert np.isfinite(a.events.touchdown_time_s).sum() >= 30
+    assert_parity(a, b)
+
+
+def test_a_copy_is_the_same_alone_in_a_batch_and_over_threads(monkeypatch):
+    big = _batch(monkeypatch, "compiled", kernel.PARALLEL_FROM + 8, 5)
+    small = _batch(monkeypatch, "compiled", kernel.PARALLEL_FROM + 8, 5)
+    one = LauncherSim(small.params, 1, backend="compiled")
+    one.set_state(big.state[:, 7:8].copy(), big.phase[7])
+    for sim in (big, one):
+        for _ in range(5):
+            sim.step(50.0, substeps=100)
+    np.testing.assert_array_equal(one.state[:, 0], big.state[:, 7])
+    np.testing.assert_array_equal(one.events.touchdown_time_s[0], big.events.touchdown_time_s[7])
+    # the serial loop gives the threaded one's bits
+    monkeypatch.setattr(kernel, "PARALLEL_FROM", 10**9)
+    for _ in range(5):
+        small.step(50.0, substeps=100)
+    np.testing.assert_array_equal(small.state, big.state)
+
+
+def _landing_pair(monkeypatch, n, scenario, version="v1"):
+    tasks = []
+    for backend in ("numpy", "compiled"):
+        monkeypatch.setenv("MAGLAUNCH_BACKEND", backend)
+        tasks.append(LandingTask(n, scenario=scenario, version=version))
+        assert tasks[-1].sim.backend == backend
+    return tasks
+
+
+def _fly(tasks, seconds, pick=None):
+    """Both tasks from the same resets for ``seconds``, the cart on intercept's commands."""
+    n = tasks[0].num_envs
+    opts = None if pick is None else {"scenario_index": pick}
+    obs = [t.reset(np.arange(n), list(range(100, 100 + n)), opts) for t in tasks]
+    policy = make_policy("intercept", tasks[0], tasks[0].env_id)
+    for _ in range(int(round(seconds / tasks[0].dt))):
+        action, _ = policy.predict(obs[0])
+        out = [t.step(action) for t in tasks]
+        obs = [o[0] for o in out]
+        np.testing.assert_allclose(out[0][1], out[1][1], rtol=1e-8, atol=1e-8)  # rewards
+    return obs
+
+
+@pytest.mark.parametrize(("suite", "names", "latched"), [
+    ("standard", 11, 8), pytest.param("stress", 1, 0, marks=pytest.mark.slow)])
+def test_every_named_landing_v1_scenario_agrees_after_10_s(monkeypatch, suite, names, latched):
+    tasks = _landing_pair(monkeypatch, names, suite)
+    assert len(tasks[0].scenarios) == names
+    _fly(tasks, 10.0, np.arange(names))
+    assert_parity(tasks[0].sim, tasks[1].sim)
+    assert np.isfinite(tasks[0].sim.events.latch_time_s).sum() >= latched
+
+
+def test_random_landing_v1_draws_agree_after_10_s(monkeypatch):
+    tasks = _landing_pair(monkeypatch, 24, "random:77:24")
+    _fly(tasks, 10.0, np.arange(24))
+    assert_parity(tasks[0].sim, tasks[1].sim)
+    assert np.isfinite(tasks[0].sim.events.touchdown_time_s).sum() >= 16
+
+
+@pytest.mark.slow
+def test_a_thousand_random_landing_v1_draws_agree_after_10_s(monkeypatch):
+    tasks = _landing_pair(monkeypatch, 1000, "random:2026:1000")
+    _fly(tasks, 10.0, np.arange(1000))
+    assert_parity(tasks[0].sim, tasks[1].sim)
+
+
+def test_landing_v0_scenarios_agree(monkeypatch):
+    tasks = _landing_pair(monkeypatch, 8, "standard", version="v0")
+    _fly(tasks, 6.0, np.arange(8) % len(tasks[0].scenarios))
+    assert_parity(tasks[0].sim, tasks[1].sim)
+
+
+def test_takeoffs_agree(monkeypatch):
+    """The attached phase, separation and free flight: one take-off per copy."""
+    tasks = []
+    for backend in ("numpy", "compiled"):
+        monkeypatch.setenv("MAGLAUNCH_BACKEND", backend)
+        tasks.append(TakeoffTask(6))
+    for t in tasks:
+        t.reset(np.arange(6), list(range(6)), None)
+        t.step(np.linspace(-0.8, 0.8, 6 * t.single_action_space.shape[0]).reshape(6, -1))
+    assert np.isfinite(tasks[0].sim.events.liftoff_time_s).all()
+    assert_parity(tasks[0].sim, tasks[1].sim)
+
+
+def test_the_kernel_reads_the_autopilot_gains_in_their_order():
+    from envs.autopilot import GAINS
+
+    assert kernel.AUTOPILOT_GAINS == GAINS
+
+
+def test_backend_selection_names_what_is_wrong(monkeypatch):
+    monkeypatch.setenv("MAGLAUNCH_BACKEND", "fortran")
+    with pytest.raises(ValueError, match="MAGLAUNCH_BACKEND = 'fortran'.*'compiled', 'numpy'"):
+        LauncherSim("gabriel", 1)
+    with pytest.raises(ValueError, match="backend = 'gpu'"):
+        resolve_backend("gpu")
+    monkeypatch.delenv("MAGLAUNCH_BACKEND")
+    assert LauncherSim("gabriel", 1).backend == "compiled"  # the default where numba is
+    monkeypatch.setattr(kernel, "AVAILABLE", False)
+    assert resolve_backend(None) == "numpy"
+    with pytest.raises(ValueError, match="numba is not installed"):
+        resolve_backend("compiled")
