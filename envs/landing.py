@@ -43,6 +43,7 @@ from envs.faces import RENDER_MODES, BatchVectorEnv, SingleEnv, check_actions, c
 from envs.physics import LauncherSim, Phase, load_params, rest_state, uav_flight_state
 from envs.physics import quantities as qty
 from envs.physics.frames import quat_to_matrix
+from envs.physics.prediction import UavFlight
 from envs.recording import TrajectoryRecorder, frame_sample, reaction_force_f
 from envs.scenarios import ScenarioSet, Track, resolve
 from envs.scene import scene_description
@@ -733,7 +734,7 @@ class LandingTask:
             "pitch_rad", "glide_path_error_m", "airspeed_error_mps")}
         res["crashed"] = np.zeros(k, dtype=bool)
         done = np.zeros(k, dtype=bool)
-        x0, h0 = p_state(y)
+        h0 = p_state(y)[1]
         t = 0.0
         dt = self.params.numerics.dt_s
         limit = self.cfg.time_limit_s if t_max_s is None else t_max_s
@@ -746,42 +747,59 @@ class LandingTask:
             act = Actuators(model)
             act.position[:] = self._arm(pilot, np.arange(k), pick, self.scenarios.autopilot[pick],
                                         model.params["uav.thrust_N"] * np.ones(k))
+        def record(hit: np.ndarray, a: np.ndarray, b: np.ndarray, f: np.ndarray,
+                   t0: Any) -> None:
+            """Copies ``hit`` met the plane a fraction ``f`` into the step from ``a`` to ``b``."""
+            ra, rb = quat_to_matrix((a[3], a[4], a[5], a[6])), quat_to_matrix((b[3], b[4], b[5],
+                                                                                b[6]))
+            xa = a[0] + ra[0] * c[0] + ra[1] * c[1] + ra[2] * c[2]
+            xb = b[0] + rb[0] * c[0] + rb[1] * c[1] + rb[2] * c[2]
+            res["time_s"][hit] = t0 + f * dt
+            res["x_m"][hit] = xa + f * (xb - xa)
+            res["y_m"][hit] = a[1] + f * (b[1] - a[1])
+            res["vx_mps"][hit] = a[7] + f * (b[7] - a[7])
+            res["sink_mps"][hit] = a[9] + f * (b[9] - a[9])
+            ye = a + f * (b - a)
+            r_e = quat_to_matrix((ye[3], ye[4], ye[5], ye[6]))
+            res["p_y_m"][hit] = ye[1] + r_e[3] * c[0] + r_e[4] * c[1] + r_e[5] * c[2]
+            res["p_sink_mps"][hit] = qty.point_velocity_f(ye, c)[2]
+            res["bank_rad"][hit] = np.arctan2(r_e[7], r_e[8])
+            res["pitch_rad"][hit] = -np.arcsin(np.clip(r_e[6], -1.0, 1.0))
+            if pilot is not None:
+                flown = pilot.active[hit]
+                res["glide_path_error_m"][hit] = np.where(flown, pilot.glide_err[hit], np.nan)
+                res["airspeed_error_mps"][hit] = np.where(flown, pilot.speed_err[hit], np.nan)
+
+        flight = None
+        if UavFlight.usable(pilot):  # the compiled path: the substeps in one call
+            flight = UavFlight(model, y, dt, plane, skids is not None, pilot,
+                               None if act is None else act.position)
+            y = flight.uav
         for _ in range(int(round(limit / self.dt))):
             height = -y[2]
             speed = np.sqrt(y[7] ** 2 + y[8] ** 2 + y[9] ** 2)
             wind = steady + dry.gust(height, speed)
+            if flight is not None:
+                hit = flight.fly(wind, self.substeps)
+                if hit.size:
+                    record(hit, flight.before[:, hit], y[:, hit], flight.fraction(hit),
+                           flight.t_hit[hit])
+                    done[hit] = True
             rhs = _uav_rhs(model, wind)
-            for _s in range(self.substeps):
+            for _s in range(self.substeps if flight is None else 0):
                 if pilot is not None:
                     cmd = pilot.command(np.full(k, t), y, wind, dt, None)
                     rhs = _uav_rhs(model, wind, act.update(model, cmd, dt))
                 rk.step(rhs, t, y, dt, out)
                 q = out[3:7]
                 q /= np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-                x1, h1 = p_state(out)
+                _, h1 = p_state(out)
                 hit = ~done & (h1 <= 0.0) & (h0 > 0.0)
                 if hit.any():
-                    f = h0[hit] / (h0[hit] - h1[hit])
-                    res["time_s"][hit] = t + f * dt
-                    res["x_m"][hit] = x0[hit] + f * (x1[hit] - x0[hit])
-                    res["y_m"][hit] = y[1][hit] + f * (out[1][hit] - y[1][hit])
-                    res["vx_mps"][hit] = y[7][hit] + f * (out[7][hit] - y[7][hit])
-                    res["sink_mps"][hit] = y[9][hit] + f * (out[9][hit] - y[9][hit])
-                    ye = y[:, hit] + f * (out[:, hit] - y[:, hit])
-                    r_e = quat_to_matrix((ye[3], ye[4], ye[5], ye[6]))
-                    res["p_y_m"][hit] = ye[1] + r_e[3] * c[0] + r_e[4] * c[1] + r_e[5] * c[2]
-                    res["p_sink_mps"][hit] = qty.point_velocity_f(ye, c)[2]
-                    res["bank_rad"][hit] = np.arctan2(r_e[7], r_e[8])
-                    res["pitch_rad"][hit] = -np.arcsin(np.clip(r_e[6], -1.0, 1.0))
-                    if pilot is not None:
-                        flown = pilot.active[hit]
-                        res["glide_path_error_m"][hit] = np.where(flown, pilot.glide_err[hit],
-                                                                  np.nan)
-                        res["airspeed_error_mps"][hit] = np.where(flown, pilot.speed_err[hit],
-                                                                  np.nan)
+                    record(hit, y[:, hit], out[:, hit], h0[hit] / (h0[hit] - h1[hit]), t)
                     done |= hit
                 y, out = out, y
-                x0, h0 = x1, h1
+                h0 = h1
                 t += dt
             dry.step(self.dt, height, speed)
             full = np.zeros((26, k))
@@ -789,6 +807,8 @@ class LandingTask:
             ground = ~done & (qty.uav_lowest_point_z_f(full, model) >= model.ground_z)
             res["crashed"] |= ground  # a wing tip or skid on the ground before the plane
             done |= ground
+            if flight is not None:
+                flight.live &= ~ground
             if done.all():
                 break
         return res

@@ -155,3 +155,54 @@ def test_backend_selection_names_what_is_wrong(monkeypatch):
     assert resolve_backend(None) == "numpy"
     with pytest.raises(ValueError, match="numba is not installed"):
         resolve_backend("compiled")
+
+
+def _both(monkeypatch, fn):
+    out = {}
+    for backend in ("numpy", "compiled"):
+        monkeypatch.setenv("MAGLAUNCH_BACKEND", backend)
+        out[backend] = fn()
+    return out["numpy"], out["compiled"]
+
+
+def _same(a, b, rtol=1e-9, atol=1e-9):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
+    np.testing.assert_allclose(np.nan_to_num(a), np.nan_to_num(b), rtol=rtol, atol=atol)
+
+
+@pytest.mark.parametrize("skids", [False, True])
+def test_predicted_touchdowns_agree(monkeypatch, skids):
+    """Glides at 14-20 m/s in a steady wind and in a wind asked every step; some start below
+    the plane, some pass x_max, some are still flying at t_max."""
+    from envs.physics import load_params, uav_flight_state
+    from envs.physics.prediction import predict_touchdown
+
+    params = load_params("gabriel-flight")
+    rng = np.random.default_rng(4)
+    n = 40
+    rows = uav_flight_state(rng.uniform(-0.5, 4.0, n), rng.uniform(14.0, 20.0, n),
+                            rng.uniform(-0.12, -0.02, n), 0.0, 0.0, rng.uniform(-1.5, 1.5, n),
+                            heading_rad=rng.uniform(-0.3, 0.3, n))
+    for wind in (np.array([1.0, -0.5, 0.0]), lambda t: np.stack([np.cos(t), np.sin(t), 0 * t])):
+        a, b = _both(monkeypatch, lambda w=wind: predict_touchdown(
+            params, rows, w, t_max_s=0.7, x_max_m=9.0, skids=skids))
+        assert 10 < a.reached.sum() < n - 10
+        np.testing.assert_array_equal(a.reached, b.reached)
+        np.testing.assert_array_equal(a.crashed, b.crashed)
+        for name in ("time_s", "x_m", "y_m", "velocity_f", "velocity_p_f", "attitude_rad"):
+            _same(getattr(a, name), getattr(b, name))
+
+
+@pytest.mark.parametrize("version", ["v0", "v1"])
+def test_replayed_touchdowns_agree(monkeypatch, version):
+    """The oracle's plan: each copy's UAV alone with its episode's gusts (and autopilot)."""
+    def replay():
+        task = LandingTask(24, scenario="random:11:24", version=version)
+        task.reset(np.arange(24), list(range(24)), {"scenario_index": np.arange(24)})
+        return task.replay_touchdown(np.arange(24))
+
+    a, b = _both(monkeypatch, replay)
+    assert np.isfinite(a["time_s"]).sum() >= 20
+    for name in a:
+        _same(a[name], b[name])

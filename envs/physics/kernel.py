@@ -1079,3 +1079,137 @@ else:  # pragma: no cover
 def scratch(n: int) -> np.ndarray:
     """Work rows of :func:`advance` for ``n`` copies (states, stages, by-products)."""
     return np.zeros((n, 11, 28))
+
+
+# ---- a free UAV alone (prediction.predict_touchdown, LandingTask.replay_touchdown) -------------
+@jit
+def _uav_rhs(p, t, y, out, wind, use_ctrl, ctrl, diag_b, zero3):
+    """dynamics.uav_derivative into ``out[13:26]`` of a 26-row scratch (UAV rows only)."""
+    rb = _mat(y[16], y[17], y[18], y[19])
+    f0, f1, f2, m0, m1, m2 = _uav_loads(p, t, y, rb, wind, zero3, use_ctrl, ctrl)
+    out[13], out[14], out[15] = y[20], y[21], y[22]
+    out[16], out[17], out[18], out[19] = _qrate(y[16], y[17], y[18], y[19], y[23], y[24], y[25])
+    out[20], out[21], out[22] = f0 * p[INV_M_B], f1 * p[INV_M_B], f2 * p[INV_M_B]
+    out[23], out[24], out[25] = _euler(p, I_B, IINV_B, diag_b, y[23], y[24], y[25], m0, m1, m2)
+
+
+@jit
+def _height(p, y, skid, use_skids, plane):
+    """Height above the platform plane of P (or of the lowest skid), UAV rows of ``y``."""
+    r = _mat(y[16], y[17], y[18], y[19])
+    if use_skids:
+        low = -np.inf
+        for j in range(skid.shape[0]):
+            low = max(low, ((y[15] + r[6] * skid[j, 0]) + r[7] * skid[j, 1])
+                      + r[8] * skid[j, 2])
+        return -low - plane
+    c0, c1, c2 = p[CONTACT_REL], p[CONTACT_REL + 1], p[CONTACT_REL + 2]
+    return -(((y[15] + r[6] * c0) + r[7] * c1) + r[8] * c2) - plane
+
+
+@jit
+def heights(uav, P, skid, use_skids, plane, out):
+    """:func:`_height` of the UAV rows ``(13, N)``, into ``out`` ``(N,)``."""
+    y = np.zeros(26)
+    for i in range(uav.shape[1]):
+        for k in range(13):
+            y[13 + k] = uav[k, i]
+        out[i] = _height(P[i], y, skid, use_skids, plane[i])
+
+
+@jit
+def fly(uav, t, live, P, skid, tips, use_skids, plane, dt, nsub, wind, diag_b, ctrl_mode,
+        act, ap_rows, ap_mem, h_prev, hit, t_hit, uav_before, scratch, stop_below, x_max,
+        ground, crashed, t_max):
+    """Fly the free UAVs ``uav`` ``(13, N)`` of copies ``live`` for ``nsub`` steps of ``dt``.
+
+    The forces, integrator and autopilot of the simulator; ``wind`` ``(3, N)`` held.
+    ``h_prev``: each copy's height above the plane (:func:`_height`), updated. A copy whose
+    height comes down through zero inside a step stops there: ``hit`` is set, ``t_hit``
+    gets the step's start time, ``uav_before`` the rows at its start and ``uav`` those at
+    its end (the caller interpolates), and ``live`` is cleared. Before each step (the
+    checks of ``predict_touchdown``) a copy also stops: with ``stop_below`` when it is on or
+    below the plane, with ``ground`` (and ``crashed`` set) when a skid or wing tip touches
+    the ground, when P has passed ``x_max`` along the track, and (staying live) at ``t_max``.
+    """
+    zero3 = np.zeros(3)
+    for i in range(uav.shape[1]):
+        if not live[i]:
+            continue
+        p = P[i]
+        w = scratch[i]
+        ys, y1, sc = w[0], w[1], w[10]
+        for k in range(13):
+            ys[13 + k] = uav[k, i]
+        for j in range(3):
+            sc[17 + j] = wind[j, i]
+        use_ctrl = ctrl_mode != CTRL_NONE
+        for j in range(3):
+            sc[23 + j] = act[j, i]
+        ti = t[i]
+        for _ in range(nsub):
+            if stop_below and h_prev[i] <= 0.0:
+                live[i] = False
+                break
+            if ground and _lowest_z(ys, skid, tips) >= p[GROUND_Z]:
+                crashed[i] = True
+                live[i] = False
+                break
+            if x_max[i] < np.inf:
+                r = _mat(ys[16], ys[17], ys[18], ys[19])
+                c0, c1, c2 = p[CONTACT_REL], p[CONTACT_REL + 1], p[CONTACT_REL + 2]
+                if ((ys[13] + r[0] * c0) + r[1] * c1) + r[2] * c2 > x_max[i]:
+                    live[i] = False
+                    break
+            if ti >= t_max:
+                break
+            if ctrl_mode == CTRL_AUTOPILOT:
+                u0, u1, u2 = _autopilot(ap_rows[i], ys, sc[17:20], dt, False, ap_mem, i)
+                lim = p[ELEV_LIM]
+                de = min(max(u0, -lim), lim)
+                lim = p[AIL_LIM]
+                da = min(max(u1, -lim), lim)
+                th = min(max(u2, 0.0), p[THRUST_MAX])
+                a_s = -math.expm1(-dt / p[SERVO_TAU])
+                a_t = -math.expm1(-dt / p[THRUST_TAU])
+                act[0, i] += a_s * (de - act[0, i])
+                act[1, i] += a_s * (da - act[1, i])
+                act[2, i] += a_t * (th - act[2, i])
+                for j in range(3):
+                    sc[23 + j] = act[j, i]
+            k1, k2, k3, k4, tmp = w[2], w[3], w[4], w[5], w[6]
+            half = 0.5 * dt
+            _uav_rhs(p, ti, ys, k1, sc[17:20], use_ctrl, sc[23:26], diag_b, zero3)
+            for k in range(13, 26):
+                tmp[k] = k1[k] * half + ys[k]
+            th_ = ti + half
+            _uav_rhs(p, th_, tmp, k2, sc[17:20], use_ctrl, sc[23:26], diag_b, zero3)
+            for k in range(13, 26):
+                tmp[k] = k2[k] * half + ys[k]
+            _uav_rhs(p, th_, tmp, k3, sc[17:20], use_ctrl, sc[23:26], diag_b, zero3)
+            for k in range(13, 26):
+                tmp[k] = k3[k] * dt + ys[k]
+            _uav_rhs(p, ti + dt, tmp, k4, sc[17:20], use_ctrl, sc[23:26], diag_b, zero3)
+            sixth = dt / 6.0
+            for k in range(13, 26):
+                y1[k] = ys[k] + (((k2[k] + k3[k]) * 2.0 + k1[k]) + k4[k]) * sixth
+            nrm = math.sqrt(y1[16] * y1[16] + y1[17] * y1[17] + y1[18] * y1[18]
+                            + y1[19] * y1[19])
+            for k in range(16, 20):
+                y1[k] = y1[k] / nrm
+            h1 = _height(p, y1, skid, use_skids, plane[i])
+            if h1 <= 0.0 and h_prev[i] > 0.0:
+                hit[i] = True
+                live[i] = False
+                t_hit[i] = ti
+                for k in range(13):
+                    uav_before[k, i] = ys[13 + k]
+            h_prev[i] = h1
+            for k in range(13, 26):
+                ys[k] = y1[k]
+            ti = ti + dt
+            if hit[i]:
+                break
+        for k in range(13):
+            uav[k, i] = ys[13 + k]
+        t[i] = ti

@@ -17,9 +17,10 @@ from typing import Any
 
 import numpy as np
 
+from . import kernel
 from . import quantities as qty
 from ._alloc import tune_malloc
-from .actuators import Actuators, Controller
+from .actuators import Actuators, Controller, KernelController
 from .dynamics import uav_derivative
 from .equilibrium import equilibrium_gap_m
 from .integrator import RK4
@@ -80,6 +81,9 @@ def predict_touchdown(params: LauncherParams | BatchParams | PhysicsModel,
     else:
         model = PhysicsModel(params if isinstance(params, BatchParams) else params.batch(n))
     dt = float(model.params.base.numerics.dt_s if dt_s is None else dt_s)
+    if UavFlight.usable(controller):
+        return _predict_compiled(model, y, wind_f, t_max_s, dt, x_max_m, controller,
+                                 controls0, skids)
     plane = np.broadcast_to(platform_altitude_m(model), (n,))
     x_max = np.broadcast_to(np.asarray(x_max_m, dtype=float), (n,))
     out_t, out_x, out_y = (np.full(n, np.nan) for _ in range(3))
@@ -165,6 +169,123 @@ def predict_touchdown(params: LauncherParams | BatchParams | PhysicsModel,
         y, y_next = y_next, y
         t += dt
     return TouchdownPrediction(out_t, out_x, out_y, out_v, reached, out_vp, out_att, crashed)
+
+
+class UavFlight:
+    """Free UAVs flown alone on the compiled path (``kernel.fly``).
+
+    The simulator's forces, integrator and autopilot, with the crossing of the platform
+    plane located per step. ``uav``: the rows ``(13, N)`` (flown in place); ``plane``: the
+    platform plane's height above the rails per copy; ``skids``: the lowest skid pad
+    reaches the plane (else P); ``controller``: a
+    :class:`~envs.physics.actuators.KernelController` (the autopilot, asked with
+    ``captured`` false) or ``None`` (the papers' fixed controls), starting at actuator
+    positions ``controls0``.
+    """
+
+    def __init__(self, model: PhysicsModel, uav: np.ndarray, dt: float, plane: Any,
+                 skids: bool, controller: KernelController | None = None,
+                 controls0: np.ndarray | None = None):
+        n = uav.shape[1]
+        self.model, self.n, self.dt, self.skids = model, n, float(dt), bool(skids)
+        self.uav = np.array(uav, dtype=float, order="C")
+        self.before = np.zeros_like(self.uav)
+        self.t = np.zeros(n)
+        self.live = np.ones(n, dtype=bool)
+        self.hit = np.zeros(n, dtype=bool)
+        self.t_hit = np.full(n, np.nan)
+        self.crashed = np.zeros(n, dtype=bool)
+        self.plane = np.ascontiguousarray(np.broadcast_to(np.asarray(plane, dtype=float), (n,)))
+        self.packed = kernel.pack(model)
+        self.skid = kernel.points(model.skid_rel)
+        self.tips = kernel.points(model.tip_rel)
+        self.diag_b = kernel.diagonal(model.I_b)
+        self.scratch = kernel.scratch(n)
+        self.act = np.zeros((3, n))
+        if controller is None:
+            self.mode, self.law = kernel.CTRL_NONE, (np.zeros((1, 1)), np.zeros((1, 1)))
+        else:
+            self.mode, self.law = kernel.CTRL_AUTOPILOT, controller.kernel_law()
+            self.act[:] = Actuators(model).position if controls0 is None else controls0
+        self.h_prev = np.empty(n)
+        kernel.heights(self.uav, self.packed, self.skid, self.skids, self.plane, self.h_prev)
+
+    @staticmethod
+    def usable(controller: Any) -> bool:
+        """Whether the compiled path can fly this controller (and is the backend in use)."""
+        from .simulator import resolve_backend
+
+        return resolve_backend(None) == "compiled" and (
+            controller is None or isinstance(controller, KernelController))
+
+    def fly(self, wind: Any, steps: int, *, stop_below: bool = False, x_max: Any = np.inf,
+            ground: bool = False, t_max: float = np.inf) -> np.ndarray:
+        """Fly the live copies ``steps`` steps in the wind ``(3, N)``; the copies that hit."""
+        w = np.zeros((3, self.n)) if wind is None else np.ascontiguousarray(
+            np.broadcast_to(np.asarray(wind, dtype=float).reshape(3, -1), (3, self.n)),
+            dtype=float)
+        hit0 = self.hit.copy()
+        xm = np.ascontiguousarray(np.broadcast_to(np.asarray(x_max, dtype=float), (self.n,)))
+        kernel.fly(self.uav, self.t, self.live, self.packed, self.skid, self.tips, self.skids,
+                   self.plane, self.dt, int(steps), np.array(w), self.diag_b, self.mode,
+                   self.act, self.law[0], self.law[1], self.h_prev, self.hit, self.t_hit,
+                   self.before, self.scratch, bool(stop_below), xm, bool(ground),
+                   self.crashed, float(t_max))
+        return np.flatnonzero(self.hit & ~hit0)
+
+    def fraction(self, idx: np.ndarray) -> np.ndarray:
+        """Where inside its last step copy ``idx`` met the plane (linear in the height)."""
+        h0 = np.empty(idx.size)
+        kernel.heights(np.ascontiguousarray(self.before[:, idx]), self.packed[idx], self.skid,
+                       self.skids, self.plane[idx], h0)
+        h1 = self.h_prev[idx]
+        return np.where(h0 > 0.0, h0 / np.where(h0 > 0.0, h0 - h1, 1.0), 0.0)
+
+
+def _predict_compiled(model: PhysicsModel, y: np.ndarray, wind_f: Wind, t_max_s: float,
+                      dt: float, x_max_m: Any, controller: Any, controls0: Any,
+                      skids: bool) -> TouchdownPrediction:
+    """:func:`predict_touchdown` on the compiled path (same steps and checks)."""
+    n = y.shape[1]
+    flight = UavFlight(model, y, dt, platform_altitude_m(model), skids, controller, controls0)
+    steps = int(np.ceil(t_max_s / dt)) + 1
+    if callable(wind_f):  # the wind is asked at the start of every step
+        for _ in range(steps):
+            if not (flight.live & (flight.t < t_max_s)).any():
+                break
+            flight.fly(wind_f(flight.t.copy()), 1, stop_below=True, x_max=x_max_m, ground=True,
+                       t_max=t_max_s)
+        flight.fly(None, 1, stop_below=True, x_max=x_max_m, ground=True, t_max=t_max_s)
+    else:
+        flight.fly(wind_f, steps, stop_below=True, x_max=x_max_m, ground=True, t_max=t_max_s)
+    out_t, out_x, out_y = (np.full(n, np.nan) for _ in range(3))
+    out_v, out_vp = np.full((3, n), np.nan), np.full((3, n), np.nan)
+    out_att = np.full((2, n), np.nan)
+    i = np.flatnonzero(flight.hit)
+    if i.size:
+        f = flight.fraction(i)
+        a, b = flight.before[:, i], flight.uav[:, i]
+        sub = model.take(i)
+        pa, pb = _p_xy(a, sub), _p_xy(b, sub)
+        out_t[i] = flight.t_hit[i] + f * dt
+        out_x[i] = pa[0] + f * (pb[0] - pa[0])
+        out_y[i] = pa[1] + f * (pb[1] - pa[1])
+        out_v[:, i] = a[7:10] + f * (b[7:10] - a[7:10])
+        ye = a + f * (b - a)
+        out_vp[:, i] = np.stack(qty.point_velocity_f(ye, sub.contact_rel))
+        r_e = qty.quat_to_matrix(tuple(ye[3:7]))
+        out_att[0, i] = np.arctan2(r_e[7], r_e[8])
+        out_att[1, i] = -np.arcsin(np.clip(r_e[6], -1.0, 1.0))
+    return TouchdownPrediction(out_t, out_x, out_y, out_v, flight.hit.copy(), out_vp, out_att,
+                               flight.crashed.copy())
+
+
+def _p_xy(state: np.ndarray, model: PhysicsModel) -> tuple[Any, Any]:
+    """P's along-track and lateral position from UAV rows."""
+    r_b = qty.quat_to_matrix(tuple(state[3:7]))
+    c = model.contact_rel
+    return (state[0] + (r_b[0] * c[0] + r_b[1] * c[1] + r_b[2] * c[2]),
+            state[1] + (r_b[3] * c[0] + r_b[4] * c[1] + r_b[5] * c[2]))
 
 
 def _full(uav: np.ndarray) -> np.ndarray:
