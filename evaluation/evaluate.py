@@ -137,6 +137,7 @@ def run_landing(spec: Any, suite: str, episodes: int, seed: int,
                         np.empty(n, dtype=object)
                 metrics[key][e] = v
             done |= ended
+            task.sim.freeze(e)  # a finished copy is held where it ended (its record is complete)
         if done.all():
             break
     if not done.all():  # pragma: no cover - the time limit ends every episode
@@ -362,6 +363,12 @@ def main(argv: list[str] | None = None) -> int:
     from agents.policies import PolicyError
     from envs.config import ConfigError
 
+    if any(p.endswith(".zip") or p.startswith("pretrained:") for p in policies):
+        import torch
+
+        # one thread, as in training: the same inference from run to run, and no OpenMP
+        # team spinning beside the physics kernel's threads
+        torch.set_num_threads(1)
     landing = args.env.startswith("landing")
     metrics = TAKEOFF_METRICS if not landing else LANDING_METRICS \
         if ENV_IDS[args.env].endswith("v0") else (*LANDING_METRICS, *LANDING_V1_METRICS)

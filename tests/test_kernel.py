@@ -137,6 +137,29 @@ def test_takeoffs_agree(monkeypatch):
     assert_parity(tasks[0].sim, tasks[1].sim)
 
 
+def test_frozen_copies_are_held_on_both_paths(monkeypatch):
+    tasks = _landing_pair(monkeypatch, 6, "random:3:6")
+    obs = [t.reset(np.arange(6), list(range(6)), {"scenario_index": np.arange(6)})
+           for t in tasks]
+    policy = make_policy("intercept", tasks[0], tasks[0].env_id)
+    for k in range(400):
+        if k == 200:
+            for t in tasks:
+                t.sim.freeze([1, 4])
+            kept = [t.sim.state[:, [1, 4]].copy() for t in tasks]
+            memory = tasks[1].autopilot.memory[:, [1, 4]].copy()
+        action, _ = policy.predict(obs[0])
+        obs = [t.step(action)[0] for t in tasks]
+    for t, y in zip(tasks, kept, strict=True):
+        np.testing.assert_array_equal(t.sim.state[:, [1, 4]], y)
+        assert t.sim.t[1] == t.sim.t[4] == pytest.approx(4.0)
+        assert t.sim.t[0] == pytest.approx(8.0)
+    np.testing.assert_array_equal(tasks[1].autopilot.memory[:, [1, 4]], memory)
+    assert_parity(tasks[0].sim, tasks[1].sim)
+    tasks[1].reset(np.array([1]), [9], None)
+    assert not tasks[1].sim.frozen[1] and tasks[1].sim.frozen[4]
+
+
 def test_the_kernel_reads_the_autopilot_gains_in_their_order():
     from envs.autopilot import GAINS
 
@@ -206,3 +229,20 @@ def test_replayed_touchdowns_agree(monkeypatch, version):
     assert np.isfinite(a["time_s"]).sum() >= 20
     for name in a:
         _same(a[name], b[name])
+
+
+def test_the_threaded_free_flight_is_the_serial_one(monkeypatch):
+    from envs.physics import load_params, uav_flight_state
+    from envs.physics.prediction import predict_touchdown
+
+    monkeypatch.setenv("MAGLAUNCH_BACKEND", "compiled")
+    params = load_params("gabriel-flight")
+    n = kernel.PARALLEL_FROM + 16
+    rng = np.random.default_rng(8)
+    rows = uav_flight_state(rng.uniform(0.5, 3.0, n), rng.uniform(14.0, 20.0, n), -0.05)
+    threaded = predict_touchdown(params, rows, None, t_max_s=2.0)
+    monkeypatch.setattr(kernel, "PARALLEL_FROM", 10**9)
+    serial = predict_touchdown(params, rows, None, t_max_s=2.0)
+    assert threaded.reached.sum() > n // 2
+    for name in ("time_s", "x_m", "y_m", "velocity_f", "velocity_p_f", "attitude_rad"):
+        np.testing.assert_array_equal(getattr(threaded, name), getattr(serial, name))

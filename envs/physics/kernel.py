@@ -29,9 +29,15 @@ from typing import Any
 import numpy as np
 
 try:  # the compiled path is optional: without numba the simulator uses NumPy
+    import numba
     from numba import njit, prange
 except ImportError:  # pragma: no cover - exercised where numba is absent
-    njit = prange = None
+    numba = njit = prange = None
+else:
+    # numba's own thread pool, not OpenMP: torch's OpenMP team (the policies' inference)
+    # then keeps its size, so inference is the same from run to run
+    if numba.config.THREADING_LAYER == "default":
+        numba.config.THREADING_LAYER = "workqueue"
 
 #: whether the compiled path is available in this installation
 AVAILABLE = njit is not None
@@ -837,8 +843,11 @@ PARALLEL_FROM = 64
 def _advance_copy(i, y, t, lag, phase, armed, clear, anchor_s, cool_h, cool_pitch,
                   cool_roll, cool_sums, latched, latch_anchor, latch_q0, seated, act, uav_x0,
                   ev1, ev3, P, skid, tips, platform, ground, diag, dt, nsub, motor, wind, extra,
-                  ctrl_mode, ctrl, finish, scratch, status, ap_rows, ap_mem):
-    """Copy ``i`` of :func:`advance`."""
+                  ctrl_mode, ctrl, finish, scratch, status, ap_rows, ap_mem, frozen):
+    """Copy ``i`` of :func:`advance` (a frozen copy is left as it is)."""
+    if frozen[i]:
+        status[i] = 0
+        return
     w = scratch[i]
     a0, a1, sc = w[8, :NAUX], w[9, :NAUX], w[10]
     use_ctrl = ctrl_mode != CTRL_NONE
@@ -1034,7 +1043,7 @@ def _advance_copy(i, y, t, lag, phase, armed, clear, anchor_s, cool_h, cool_pitc
 def advance(y, t, lag, phase, armed, clear, anchor_s, cool_h, cool_pitch, cool_roll,
             cool_sums, latched, latch_anchor, latch_q0, seated, act, uav_x0, ev1, ev3, P,
             skid, tips, platform, ground, diag, dt, nsub, motor, wind, extra, ctrl_mode,
-            ctrl, finish, scratch, status, ap_rows, ap_mem):
+            ctrl, finish, scratch, status, ap_rows, ap_mem, frozen):
     """Advance every copy by ``nsub`` substeps (and, with ``finish``, end the call).
 
     The simulator's arrays are updated in place. ``ctrl_mode``: CTRL_NONE (the papers'
@@ -1045,14 +1054,14 @@ def advance(y, t, lag, phase, armed, clear, anchor_s, cool_h, cool_pitch, cool_r
     ``finish``: bring copies that stopped at an event up to the common
     time and check the ground, as the end of ``LauncherSim.step`` does. Each copy's
     :data:`CHANGED` / :data:`NONFINITE` status bits go to ``status``; ``scratch``:
-    ``(N, 11, 28)`` work rows (:func:`scratch`).
+    ``(N, 11, 28)`` work rows (:func:`scratch`); copies ``frozen`` are not advanced.
     """
     for i in range(y.shape[1]):
         _advance_copy(i, y, t, lag, phase, armed, clear, anchor_s, cool_h, cool_pitch,
                       cool_roll, cool_sums, latched, latch_anchor, latch_q0, seated, act,
                       uav_x0, ev1, ev3, P, skid, tips, platform, ground, diag, dt, nsub, motor,
                       wind, extra, ctrl_mode, ctrl, finish, scratch, status, ap_rows,
-                      ap_mem)
+                      ap_mem, frozen)
 
 
 if AVAILABLE:
@@ -1061,7 +1070,7 @@ if AVAILABLE:
                          cool_roll, cool_sums, latched, latch_anchor, latch_q0, seated, act,
                          uav_x0, ev1, ev3, P, skid, tips, platform, ground, diag, dt, nsub,
                          motor, wind, extra, ctrl_mode, ctrl, finish, scratch, status,
-                         ap_rows, ap_mem):
+                         ap_rows, ap_mem, frozen):
         """:func:`advance` with the copies spread over threads.
 
         Each copy's arithmetic is the same: the result is bit-identical to the serial loop.
@@ -1071,7 +1080,7 @@ if AVAILABLE:
                           cool_roll, cool_sums, latched, latch_anchor, latch_q0, seated, act,
                           uav_x0, ev1, ev3, P, skid, tips, platform, ground, diag, dt, nsub,
                           motor, wind, extra, ctrl_mode, ctrl, finish, scratch, status,
-                          ap_rows, ap_mem)
+                          ap_rows, ap_mem, frozen)
 else:  # pragma: no cover
     advance_parallel = advance
 
@@ -1118,6 +1127,93 @@ def heights(uav, P, skid, use_skids, plane, out):
 
 
 @jit
+def _fly_copy(i, uav, t, live, P, skid, tips, use_skids, plane, dt, nsub, wind, diag_b,
+              ctrl_mode, act, ap_rows, ap_mem, h_prev, hit, t_hit, uav_before, scratch,
+              stop_below, x_max, ground, crashed, t_max):
+    """Copy ``i`` of :func:`fly`."""
+    if not live[i]:
+        return
+    p = P[i]
+    w = scratch[i]
+    ys, y1, sc = w[0], w[1], w[10]
+    for k in range(13):
+        ys[13 + k] = uav[k, i]
+    for j in range(3):
+        sc[17 + j] = wind[j, i]
+        sc[20 + j] = 0.0
+    use_ctrl = ctrl_mode != CTRL_NONE
+    for j in range(3):
+        sc[23 + j] = act[j, i]
+    ti = t[i]
+    for _ in range(nsub):
+        if stop_below and h_prev[i] <= 0.0:
+            live[i] = False
+            break
+        if ground and _lowest_z(ys, skid, tips) >= p[GROUND_Z]:
+            crashed[i] = True
+            live[i] = False
+            break
+        if x_max[i] < np.inf:
+            r = _mat(ys[16], ys[17], ys[18], ys[19])
+            c0, c1, c2 = p[CONTACT_REL], p[CONTACT_REL + 1], p[CONTACT_REL + 2]
+            if ((ys[13] + r[0] * c0) + r[1] * c1) + r[2] * c2 > x_max[i]:
+                live[i] = False
+                break
+        if ti >= t_max:
+            break
+        if ctrl_mode == CTRL_AUTOPILOT:
+            u0, u1, u2 = _autopilot(ap_rows[i], ys, sc[17:20], dt, False, ap_mem, i)
+            lim = p[ELEV_LIM]
+            de = min(max(u0, -lim), lim)
+            lim = p[AIL_LIM]
+            da = min(max(u1, -lim), lim)
+            th = min(max(u2, 0.0), p[THRUST_MAX])
+            a_s = -math.expm1(-dt / p[SERVO_TAU])
+            a_t = -math.expm1(-dt / p[THRUST_TAU])
+            act[0, i] += a_s * (de - act[0, i])
+            act[1, i] += a_s * (da - act[1, i])
+            act[2, i] += a_t * (th - act[2, i])
+            for j in range(3):
+                sc[23 + j] = act[j, i]
+        k1, k2, k3, k4, tmp = w[2], w[3], w[4], w[5], w[6]
+        half = 0.5 * dt
+        _uav_rhs(p, ti, ys, k1, sc[17:20], use_ctrl, sc[23:26], diag_b, sc[20:23])
+        for k in range(13, 26):
+            tmp[k] = k1[k] * half + ys[k]
+        th_ = ti + half
+        _uav_rhs(p, th_, tmp, k2, sc[17:20], use_ctrl, sc[23:26], diag_b, sc[20:23])
+        for k in range(13, 26):
+            tmp[k] = k2[k] * half + ys[k]
+        _uav_rhs(p, th_, tmp, k3, sc[17:20], use_ctrl, sc[23:26], diag_b, sc[20:23])
+        for k in range(13, 26):
+            tmp[k] = k3[k] * dt + ys[k]
+        _uav_rhs(p, ti + dt, tmp, k4, sc[17:20], use_ctrl, sc[23:26], diag_b, sc[20:23])
+        sixth = dt / 6.0
+        for k in range(13, 26):
+            y1[k] = ys[k] + (((k2[k] + k3[k]) * 2.0 + k1[k]) + k4[k]) * sixth
+        nrm = math.sqrt(y1[16] * y1[16] + y1[17] * y1[17] + y1[18] * y1[18]
+                        + y1[19] * y1[19])
+        for k in range(16, 20):
+            y1[k] = y1[k] / nrm
+        h1 = _height(p, y1, skid, use_skids, plane[i])
+        if h1 <= 0.0 and h_prev[i] > 0.0:
+            hit[i] = True
+            live[i] = False
+            t_hit[i] = ti
+            for k in range(13):
+                uav_before[k, i] = ys[13 + k]
+        h_prev[i] = h1
+        for k in range(13, 26):
+            ys[k] = y1[k]
+        ti = ti + dt
+        if hit[i]:
+            break
+    for k in range(13):
+        uav[k, i] = ys[13 + k]
+    t[i] = ti
+
+
+@jit
 def fly(uav, t, live, P, skid, tips, use_skids, plane, dt, nsub, wind, diag_b, ctrl_mode,
         act, ap_rows, ap_mem, h_prev, hit, t_hit, uav_before, scratch, stop_below, x_max,
         ground, crashed, t_max):
@@ -1132,84 +1228,21 @@ def fly(uav, t, live, P, skid, tips, use_skids, plane, dt, nsub, wind, diag_b, c
     below the plane, with ``ground`` (and ``crashed`` set) when a skid or wing tip touches
     the ground, when P has passed ``x_max`` along the track, and (staying live) at ``t_max``.
     """
-    zero3 = np.zeros(3)
     for i in range(uav.shape[1]):
-        if not live[i]:
-            continue
-        p = P[i]
-        w = scratch[i]
-        ys, y1, sc = w[0], w[1], w[10]
-        for k in range(13):
-            ys[13 + k] = uav[k, i]
-        for j in range(3):
-            sc[17 + j] = wind[j, i]
-        use_ctrl = ctrl_mode != CTRL_NONE
-        for j in range(3):
-            sc[23 + j] = act[j, i]
-        ti = t[i]
-        for _ in range(nsub):
-            if stop_below and h_prev[i] <= 0.0:
-                live[i] = False
-                break
-            if ground and _lowest_z(ys, skid, tips) >= p[GROUND_Z]:
-                crashed[i] = True
-                live[i] = False
-                break
-            if x_max[i] < np.inf:
-                r = _mat(ys[16], ys[17], ys[18], ys[19])
-                c0, c1, c2 = p[CONTACT_REL], p[CONTACT_REL + 1], p[CONTACT_REL + 2]
-                if ((ys[13] + r[0] * c0) + r[1] * c1) + r[2] * c2 > x_max[i]:
-                    live[i] = False
-                    break
-            if ti >= t_max:
-                break
-            if ctrl_mode == CTRL_AUTOPILOT:
-                u0, u1, u2 = _autopilot(ap_rows[i], ys, sc[17:20], dt, False, ap_mem, i)
-                lim = p[ELEV_LIM]
-                de = min(max(u0, -lim), lim)
-                lim = p[AIL_LIM]
-                da = min(max(u1, -lim), lim)
-                th = min(max(u2, 0.0), p[THRUST_MAX])
-                a_s = -math.expm1(-dt / p[SERVO_TAU])
-                a_t = -math.expm1(-dt / p[THRUST_TAU])
-                act[0, i] += a_s * (de - act[0, i])
-                act[1, i] += a_s * (da - act[1, i])
-                act[2, i] += a_t * (th - act[2, i])
-                for j in range(3):
-                    sc[23 + j] = act[j, i]
-            k1, k2, k3, k4, tmp = w[2], w[3], w[4], w[5], w[6]
-            half = 0.5 * dt
-            _uav_rhs(p, ti, ys, k1, sc[17:20], use_ctrl, sc[23:26], diag_b, zero3)
-            for k in range(13, 26):
-                tmp[k] = k1[k] * half + ys[k]
-            th_ = ti + half
-            _uav_rhs(p, th_, tmp, k2, sc[17:20], use_ctrl, sc[23:26], diag_b, zero3)
-            for k in range(13, 26):
-                tmp[k] = k2[k] * half + ys[k]
-            _uav_rhs(p, th_, tmp, k3, sc[17:20], use_ctrl, sc[23:26], diag_b, zero3)
-            for k in range(13, 26):
-                tmp[k] = k3[k] * dt + ys[k]
-            _uav_rhs(p, ti + dt, tmp, k4, sc[17:20], use_ctrl, sc[23:26], diag_b, zero3)
-            sixth = dt / 6.0
-            for k in range(13, 26):
-                y1[k] = ys[k] + (((k2[k] + k3[k]) * 2.0 + k1[k]) + k4[k]) * sixth
-            nrm = math.sqrt(y1[16] * y1[16] + y1[17] * y1[17] + y1[18] * y1[18]
-                            + y1[19] * y1[19])
-            for k in range(16, 20):
-                y1[k] = y1[k] / nrm
-            h1 = _height(p, y1, skid, use_skids, plane[i])
-            if h1 <= 0.0 and h_prev[i] > 0.0:
-                hit[i] = True
-                live[i] = False
-                t_hit[i] = ti
-                for k in range(13):
-                    uav_before[k, i] = ys[13 + k]
-            h_prev[i] = h1
-            for k in range(13, 26):
-                ys[k] = y1[k]
-            ti = ti + dt
-            if hit[i]:
-                break
-        for k in range(13):
-            uav[k, i] = ys[13 + k]
-        t[i] = ti
+        _fly_copy(i, uav, t, live, P, skid, tips, use_skids, plane, dt, nsub, wind, diag_b,
+                  ctrl_mode, act, ap_rows, ap_mem, h_prev, hit, t_hit, uav_before, scratch,
+                  stop_below, x_max, ground, crashed, t_max)
+
+
+if AVAILABLE:
+    @njit(cache=True, error_model="numpy", parallel=True)
+    def fly_parallel(uav, t, live, P, skid, tips, use_skids, plane, dt, nsub, wind, diag_b,
+                     ctrl_mode, act, ap_rows, ap_mem, h_prev, hit, t_hit, uav_before, scratch,
+                     stop_below, x_max, ground, crashed, t_max):
+        """:func:`fly` with the copies spread over threads (bit-identical)."""
+        for i in prange(uav.shape[1]):
+            _fly_copy(i, uav, t, live, P, skid, tips, use_skids, plane, dt, nsub, wind,
+                      diag_b, ctrl_mode, act, ap_rows, ap_mem, h_prev, hit, t_hit, uav_before,
+                      scratch, stop_below, x_max, ground, crashed, t_max)
+else:  # pragma: no cover
+    fly_parallel = fly

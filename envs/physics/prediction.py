@@ -226,7 +226,8 @@ class UavFlight:
             dtype=float)
         hit0 = self.hit.copy()
         xm = np.ascontiguousarray(np.broadcast_to(np.asarray(x_max, dtype=float), (self.n,)))
-        kernel.fly(self.uav, self.t, self.live, self.packed, self.skid, self.tips, self.skids,
+        fly = kernel.fly_parallel if self.n >= kernel.PARALLEL_FROM else kernel.fly
+        fly(self.uav, self.t, self.live, self.packed, self.skid, self.tips, self.skids,
                    self.plane, self.dt, int(steps), np.array(w), self.diag_b, self.mode,
                    self.act, self.law[0], self.law[1], self.h_prev, self.hit, self.t_hit,
                    self.before, self.scratch, bool(stop_below), xm, bool(ground),

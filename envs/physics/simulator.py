@@ -210,6 +210,8 @@ class LauncherSim:
         self._ground = True
         #: platform contact: how long each copy has sat on every skid, slow (the latch's dwell)
         self.seated_s = np.zeros(self.n)
+        #: copies that :meth:`step` holds where they are (:meth:`freeze`)
+        self.frozen = np.zeros(self.n, dtype=bool)
         self._rk = RK4(self.n)
         self._aux0 = Aux()
         self._aux1 = Aux()
@@ -263,6 +265,7 @@ class LauncherSim:
         self.modes.anchor_s[:, idx] = 0.0
         self.modes.latched[idx] = False
         self.seated_s[idx] = 0.0
+        self.frozen[idx] = False
         self._cool(idx, y if cooling_state is None else np.asarray(cooling_state, dtype=float),
                    sub)
         self.modes.refresh()
@@ -271,6 +274,16 @@ class LauncherSim:
         self._clearance[idx] = np.where(self.armed[idx], self._clearance_of(y, sub), np.inf)
         self.events.clear(idx)
         self.actuators.reset(idx, sub)
+
+    def freeze(self, idx: Any, frozen: bool = True) -> None:
+        """Hold copies ``idx`` where they are (``frozen``), or let them run again.
+
+        :meth:`step` does not advance a frozen copy: its state, time, phase, events, latch
+        and actuators stay as they are, and so does the memory of a controller that the
+        compiled path runs (the autopilot). An evaluation holds the copies whose episode
+        has ended while the others run on; :meth:`set_state` lets a copy run again.
+        """
+        self.frozen[np.atleast_1d(np.asarray(idx))] = bool(frozen)
 
     def set_actuators(self, idx: Any, values: np.ndarray) -> None:
         """Set the actuator positions ``(3, len(idx))`` of copies ``idx``.
@@ -356,6 +369,7 @@ class LauncherSim:
         if self.backend == "compiled":
             self._step_compiled(u, held, controls, int(substeps))
             return
+        kept = self._hold(controls) if self.frozen.any() else None
         for _ in range(int(substeps)):
             if controls is not None:
                 h = self.dt + self._lag if self._lagging else self.dt
@@ -367,9 +381,31 @@ class LauncherSim:
             self._catch_up(u)
         if self._ground:  # once per call: a falling UAV moves centimetres per control step
             self._ground_contact(self._y)
+        if kept is not None:
+            kept()
         if not np.isfinite(self._y).all():
             bad = np.flatnonzero(~np.isfinite(self._y).all(axis=0))
             raise NonFiniteStateError(bad, self.t)
+
+    def _hold(self, controls: Any) -> Any:
+        """The NumPy path's :meth:`freeze`: a function that puts the frozen copies back."""
+        idx = np.flatnonzero(self.frozen)
+        # by name: the state buffers swap at every substep
+        names = [(owner, key) for owner in (self, self.modes, self.events, self.actuators)
+                 for key, a in vars(owner).items()
+                 if isinstance(a, np.ndarray) and a.shape[-1:] == (self.n,) and key != "frozen"]
+        saved = [getattr(owner, key)[..., idx].copy() for owner, key in names]
+        memory = controls.kernel_law()[1] if isinstance(controls, KernelController) else None
+        kept_memory = None if memory is None else memory[:, idx].copy()
+
+        def put_back() -> None:
+            for (owner, key), value in zip(names, saved, strict=True):
+                getattr(owner, key)[..., idx] = value
+            if memory is not None:
+                memory[:, idx] = kept_memory
+            self.modes.refresh()
+
+        return put_back
 
     def _kernel_inputs(self) -> tuple[Any, ...]:
         """The compiled path's view of the model, rebuilt when the model changes."""
@@ -402,7 +438,7 @@ class LauncherSim:
                 self.seated_s, self.actuators.position, self.uav_x0, ev1, ev3, packed, skid,
                 tips, bool(modes.platform), bool(self._ground), diag, float(self.dt), int(nsub),
                 motor, wind, extra, mode, _plain(ctrl), bool(finish), work, flags, law[0],
-                law[1])
+                law[1], self.frozen)
             return int(np.bitwise_or.reduce(flags)) if self.n > 1 else int(flags[0])
 
         status = 0
