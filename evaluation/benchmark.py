@@ -189,7 +189,7 @@ def bench_gym(env_id: str = LANDING_V1, seconds: float = 3.0,
 
 
 def bench_ppo(config: str | Path = ROOT / "configs" / "landing_ppo.yaml",
-              timesteps: int = 131_072) -> dict[str, Any]:
+              timesteps: int = 131_072, backend_name: str | None = None) -> dict[str, Any]:
     """Fraction of a PPO run's wall-clock time spent inside the landing environment.
 
     The run is the shipped config's (copies, rollout length, minibatch, epochs, residual
@@ -204,7 +204,8 @@ def bench_ppo(config: str | Path = ROOT / "configs" / "landing_ppo.yaml",
 
     cfg = load_train_config(config)
     torch.set_num_threads(cfg.torch_threads)
-    venv = build_env(cfg)
+    with backend(backend_name):
+        venv = build_env(cfg)
     timed_env = residual_env(venv) or base_env(venv)
     spent = [0.0]
     inner = timed_env.step_wait
@@ -225,7 +226,48 @@ def bench_ppo(config: str | Path = ROOT / "configs" / "landing_ppo.yaml",
             "timesteps": model.num_timesteps, "wall_s": wall, "env_s": spent[0],
             "env_fraction": spent[0] / wall, "steps_per_s": model.num_timesteps / wall,
             "n_steps": kw.get("n_steps"), "batch_size": kw.get("batch_size"),
-            "n_epochs": kw.get("n_epochs"), "residual": cfg.residual.base}
+            "n_epochs": kw.get("n_epochs"), "residual": cfg.residual.base,
+            "backend": base_env(venv).task.sim.backend}
+
+
+def bench_ppo_single(timesteps: int = 4096, backend_name: str | None = None,
+                     env_id: str = LANDING_V1) -> dict[str, Any]:
+    """SB3's ``PPO("MlpPolicy", env)`` on one ``gymnasium.make`` environment (DummyVecEnv).
+
+    SB3's default hyperparameters (2048 steps per rollout, minibatch 64, 10 epochs), one
+    torch thread; the environment's share is the time inside ``DummyVecEnv.step_wait``
+    (the environment's steps and resets) over the whole ``learn`` call.
+    """
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    import envs  # noqa: F401  (registers the ids)
+
+    torch.set_num_threads(1)
+    with backend(backend_name):
+        venv = DummyVecEnv([lambda: gym.make(env_id)])
+    used = venv.envs[0].unwrapped.task.sim.backend
+    spent = [0.0]
+    inner = venv.step_wait
+
+    def timed() -> Any:
+        t = time.perf_counter()
+        out = inner()
+        spent[0] += time.perf_counter() - t
+        return out
+
+    venv.step_wait = timed  # type: ignore[method-assign]
+    model = PPO("MlpPolicy", venv, seed=0, device="cpu")
+    t0 = time.perf_counter()
+    model.learn(timesteps)
+    wall = time.perf_counter() - t0
+    venv.close()
+    return {"env_id": env_id, "backend": used, "num_envs": 1, "timesteps": model.num_timesteps,
+            "wall_s": wall, "env_s": spent[0], "env_fraction": spent[0] / wall,
+            "steps_per_s": model.num_timesteps / wall, "n_steps": model.n_steps,
+            "batch_size": model.batch_size, "n_epochs": model.n_epochs}
 
 
 def machine() -> dict[str, Any]:
@@ -244,7 +286,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="batch sizes for the environments (default %(default)s)")
     ap.add_argument("--no-envs", action="store_true", help="skip the environment part")
     ap.add_argument("--ppo", action="store_true",
-                    help="also measure the share of a PPO run spent in Landing-v0")
+                    help="also measure the share of PPO runs spent in Landing-v1 (one "
+                    "gymnasium.make environment with SB3's defaults, and the shipped config)")
     ap.add_argument("--json", type=Path, help="also write the results to this JSON file")
     ap.add_argument("--soak", type=float, metavar="SUBSTEPS",
                     help="instead: the soak check (evaluation.soak) for this many copy-"
@@ -294,11 +337,18 @@ def main(argv: list[str] | None = None) -> int:
             f"{_rate(r['steps_per_s']):>10}" for r in gym_rows)
             + f" {gym_rows[-1]['steps_per_s'] / gym_rows[0]['steps_per_s']:>7.1f}")
     if args.ppo:
-        r = bench_ppo()
-        out["ppo"] = r
-        print(f"PPO on Landing-v0, {r['num_envs']} copies, n_steps {r['n_steps']}, batch "
-              f"{r['batch_size']}, {r['n_epochs']} epochs: {r['steps_per_s']:,.0f} steps/s, "
-              f"{100 * r['env_fraction']:.1f} % of the wall-clock time in the environment")
+        single = [bench_ppo_single(backend_name=k) for k in kinds]
+        shipped = [bench_ppo(backend_name=k) for k in kinds]
+        out["ppo"] = {"single": single, "shipped": shipped}
+        for r in single:
+            print(f"PPO('MlpPolicy', one gymnasium.make({r['env_id']!r})), SB3 defaults, "
+                  f"{r['backend']}: {r['steps_per_s']:,.0f} steps/s, "
+                  f"{100 * r['env_fraction']:.1f} % of the wall-clock time in the environment")
+        for r in shipped:
+            print(f"PPO, shipped {Path(r['config']).name} ({r['num_envs']} copies, n_steps "
+                  f"{r['n_steps']}, batch {r['batch_size']}, {r['n_epochs']} epochs), "
+                  f"{r['backend']}: {r['steps_per_s']:,.0f} steps/s, "
+                  f"{100 * r['env_fraction']:.1f} % of the wall-clock time in the environment")
     if args.json:
         write_json(args.json, out)
         print(f"wrote {args.json}")

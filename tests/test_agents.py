@@ -201,7 +201,8 @@ def test_landing_off_the_centre_of_mass_softens_the_impact():
 
 
 def test_evaluation_holds_the_copies_whose_episode_ended():
-    """A finished copy is not driven further (a runaway there once went non-finite)."""
+    """A finished copy is not driven further (a runaway there once went non-finite): it is
+    held where its episode ended while the others run on."""
 
     class FullSpeed:
         name = "full-speed"
@@ -218,8 +219,10 @@ def test_evaluation_holds_the_copies_whose_episode_ended():
     assert length.max() - length.min() > 2.0  # some copies wait for the others
     checked = 0
     for j, t_end in enumerate(length):
-        after = hist["t"][:, j] > t_end + 1.0
-        if after.any():  # braked to rest and held there, not driven on at full speed
-            assert np.all(np.abs(hist["cart_speed"][after, j]) < 0.5), rows[j]["scenario"]
+        after = hist["t"][:, j] > t_end + 1e-9
+        if after.any():  # held exactly where it ended, not driven on at full speed
+            for key in ("cart_x", "cart_speed", "uav_x", "uav_height"):
+                np.testing.assert_array_equal(hist[key][after, j], hist[key][after, j][0],
+                                              err_msg=f"{key} {rows[j]['scenario']}")
             checked += 1
     assert checked >= 3
