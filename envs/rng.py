@@ -14,6 +14,9 @@ from typing import Any
 
 import numpy as np
 
+from envs.physics.kernel import AVAILABLE as COMPILED
+from envs.physics.kernel import jit
+
 GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
@@ -44,6 +47,25 @@ def derive(keys: np.ndarray, salt: int) -> np.ndarray:
 
 def uniform(keys: np.ndarray, counters: np.ndarray, k: int) -> np.ndarray:
     """``k`` uniforms in (0, 1) per copy, shape ``(k, N)``: outputs ``counters .. +k-1``."""
+    if COMPILED:
+        return _draw(np.asarray(keys, dtype=np.uint64), np.asarray(counters, dtype=np.uint64),
+                     k, False)
+    return _uniform_numpy(keys, counters, k)
+
+
+def normal(keys: np.ndarray, counters: np.ndarray, k: int) -> np.ndarray:
+    """``k`` standard normals per copy, shape ``(k, N)``.
+
+    Box-Muller; uses ``2 ceil(k/2)`` outputs of each stream. Compiled where numba is
+    installed (the same numbers: uniforms bit for bit, normals to the last bit of ``log``).
+    """
+    if COMPILED:
+        return _draw(np.asarray(keys, dtype=np.uint64), np.asarray(counters, dtype=np.uint64),
+                     k, True)
+    return _normal_numpy(keys, counters, k)
+
+
+def _uniform_numpy(keys: np.ndarray, counters: np.ndarray, k: int) -> np.ndarray:
     j = np.asarray(counters, dtype=np.uint64)[None, :] + np.arange(1, k + 1, dtype=np.uint64)[:,
                                                                                               None]
     with np.errstate(over="ignore"):
@@ -51,16 +73,39 @@ def uniform(keys: np.ndarray, counters: np.ndarray, k: int) -> np.ndarray:
     return ((bits >> _S11).astype(np.float64) + 0.5) * _TWO_M53
 
 
-def normal(keys: np.ndarray, counters: np.ndarray, k: int) -> np.ndarray:
-    """``k`` standard normals per copy, shape ``(k, N)``.
-
-    Box-Muller; uses ``2 ceil(k/2)`` outputs of each stream.
-    """
+def _normal_numpy(keys: np.ndarray, counters: np.ndarray, k: int) -> np.ndarray:
     m = (k + 1) // 2
-    u = uniform(keys, counters, 2 * m)
+    u = _uniform_numpy(keys, counters, 2 * m)
     r = np.sqrt(-2.0 * np.log(u[:m]))
     ang = 2.0 * np.pi * u[m:]
     return np.concatenate([r * np.cos(ang), r * np.sin(ang)])[:k]
+
+
+@jit
+def _draw(keys, counters, k, gaussian):
+    """:func:`uniform` (or, ``gaussian``, :func:`normal`) in one compiled loop."""
+    n = keys.size
+    m = (k + 1) // 2
+    width = 2 * m if gaussian else k
+    u = np.empty((width, n))
+    for i in range(n):
+        for j in range(width):
+            z = keys[i] + (counters[i] + np.uint64(j + 1)) * GOLDEN
+            z = (z ^ (z >> _S30)) * _M1
+            z = (z ^ (z >> _S27)) * _M2
+            z = z ^ (z >> _S31)
+            u[j, i] = (np.float64(z >> _S11) + 0.5) * _TWO_M53
+    if not gaussian:
+        return u
+    out = np.empty((k, n))
+    for i in range(n):
+        for j in range(m):
+            r = np.sqrt(-2.0 * np.log(u[j, i]))
+            ang = 2.0 * np.pi * u[m + j, i]
+            out[j, i] = r * np.cos(ang)
+            if m + j < k:
+                out[m + j, i] = r * np.sin(ang)
+    return out
 
 
 def draws_used(k: int, kind: str = "normal") -> int:

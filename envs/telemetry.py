@@ -261,6 +261,12 @@ class Telemetry:
             raise RuntimeError(f"Telemetry.step: copies {missing[:10].tolist()} were never "
                                "reset")
         true = self._sample(sample, self.n)
+        if R.COMPILED:  # the same link in one compiled loop (the same draws)
+            _step(true, self.dt, self.rate_hz, self.steps, self.noise_keys, self.noise_counters,
+                  self.noise_std, self.n_taken, self.drop_keys, self.drop_counters,
+                  self.dropout, self.n_lost, self.n_kept, self.buf_value, self.buf_taken,
+                  self.buf_arrive, self.delay_steps, self.held, self.held_step)
+            return self.held.copy()
         self.steps += 1
         # samples due by step j: floor((j dt + 1e-9) rate) + 1; a sample is taken when it grew
         due = (np.floor((self.steps * self.dt + TOL_S) * self.rate_hz)
@@ -315,3 +321,41 @@ class Telemetry:
     def held_time_s(self) -> np.ndarray:
         """``(n,)`` time (since the copy's reset) at which each held sample was taken [s]."""
         return self.held_step * self.dt
+
+
+@R.jit
+def _step(true, dt, rate, steps, noise_keys, noise_counters, noise_std, n_taken, drop_keys,
+          drop_counters, dropout, n_lost, n_kept, buf_value, buf_taken, buf_arrive,
+          delay_steps, held, held_step):
+    """:meth:`Telemetry.step` in one loop over copies (its arithmetic, its draws)."""
+    n, m = true.shape
+    depth = buf_taken.shape[1]
+    used = np.uint64(2 * ((m + 1) // 2))
+    for i in range(n):
+        steps[i] += 1
+        due = (np.floor((steps[i] * dt + TOL_S) * rate[i])
+               > np.floor(((steps[i] - 1) * dt + TOL_S) * rate[i]))
+        if due:
+            z = R._draw(noise_keys[i:i + 1], noise_counters[i:i + 1], m, True)
+            noise_counters[i] += used
+            n_taken[i] += 1
+            u = R._draw(drop_keys[i:i + 1], drop_counters[i:i + 1], 1, False)[0, 0]
+            drop_counters[i] += np.uint64(1)
+            if u < dropout[i]:
+                n_lost[i] += 1
+            else:
+                slot = n_kept[i] % depth
+                for j in range(m):
+                    buf_value[i, slot, j] = true[i, j] + noise_std[i, j] * z[j, 0]
+                buf_taken[i, slot] = steps[i]
+                buf_arrive[i, slot] = steps[i] + delay_steps[i]
+                n_kept[i] += 1
+        best, slot = -2, 0
+        for j in range(depth):
+            c = buf_taken[i, j] if buf_arrive[i, j] <= steps[i] else -1
+            if c > best:
+                best, slot = c, j
+        if best > held_step[i]:
+            for j in range(m):
+                held[i, j] = buf_value[i, slot, j]
+            held_step[i] = best

@@ -26,6 +26,9 @@ from typing import Any
 
 import numpy as np
 
+from envs import rng as R
+from envs.physics.kernel import AVAILABLE as COMPILED
+from envs.physics.kernel import jit
 from envs.rng import Streams
 
 FT = 0.3048
@@ -81,6 +84,11 @@ class DrydenBatch:
 
     def gust(self, height_m: Any, airspeed_mps: Any) -> np.ndarray:
         """Current gust velocity ``(3, N)`` in the track frame (z down)."""
+        if COMPILED:
+            out = np.empty((3, self.n))
+            _gust(_row(height_m, self.n), _row(airspeed_mps, self.n), self.w20, self.u, self.x,
+                  out)
+            return out
         l_u, l_w, s_u, s_w = dryden_parameters(height_m, self.w20)
         v = np.maximum(np.asarray(airspeed_mps, dtype=float), 1.0)
         out = np.empty((3, self.n))
@@ -93,6 +101,11 @@ class DrydenBatch:
 
     def step(self, dt: float, height_m: Any, airspeed_mps: Any) -> None:
         """Advance every copy by ``dt`` (exact discretisation, fresh noise per copy)."""
+        if COMPILED:  # the same arithmetic in one loop (and the same draws)
+            st = self.streams
+            _step(float(dt), _row(height_m, self.n), _row(airspeed_mps, self.n), self.w20,
+                  self.u, self.x, st.keys, st.counters)
+            return
         l_u, l_w, s_u, s_w = dryden_parameters(height_m, self.w20)
         v = np.maximum(np.asarray(airspeed_mps, dtype=float), 1.0)
         z = self.streams.normal(5)
@@ -114,3 +127,62 @@ class DrydenBatch:
             l22 = np.sqrt(np.maximum(q22 - l21 * l21, 0.0))
             self.x[c, 0] = new1 + l11 * z[1 + 2 * c]
             self.x[c, 1] = new2 + l21 * z[1 + 2 * c] + l22 * z[2 + 2 * c]
+
+
+def _row(a: Any, n: int) -> np.ndarray:
+    if isinstance(a, np.ndarray) and a.shape == (n,) and a.dtype == np.float64 and \
+            a.flags.c_contiguous:
+        return a
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float), (n,)))
+
+
+@jit
+def _params(height, w20):
+    """:func:`dryden_parameters` of one copy."""
+    h = min(max(height / FT, 10.0), 1000.0)
+    base = 0.177 + 0.000823 * h
+    s_w = 0.1 * w20
+    return h / base ** 1.2 * FT, h * FT, s_w / base ** 0.4, s_w
+
+
+@jit
+def _gust(height, airspeed, w20, u, x, out):
+    """:meth:`DrydenBatch.gust` in one loop."""
+    r3 = np.sqrt(3.0)
+    for i in range(u.size):
+        l_u, l_w, s_u, s_w = _params(height[i], w20[i])
+        v = max(airspeed[i], 1.0)
+        out[0, i] = u[i]
+        for c in range(2):
+            length, sig = (l_u, s_u) if c == 0 else (l_w, s_w)
+            t = length / v
+            k = sig * np.sqrt(t) / (t * t)
+            out[1 + c, i] = k * ((1.0 - r3) * x[c, 1, i] + r3 * t * x[c, 0, i])
+
+
+@jit
+def _step(dt, height, airspeed, w20, u, x, keys, counters):
+    """:meth:`DrydenBatch.step` in one loop, its five normals from each copy's stream."""
+    n = u.size
+    z = R._draw(keys, counters, 5, True)
+    for i in range(n):
+        counters[i] += np.uint64(6)
+        l_u, l_w, s_u, s_w = _params(height[i], w20[i])
+        v = max(airspeed[i], 1.0)
+        e = np.exp(-dt * v / l_u)
+        u[i] = e * u[i] + s_u * np.sqrt(1.0 - e * e) * z[0, i]
+        for c in range(2):
+            a = v / (l_u if c == 0 else l_w)
+            ea = np.exp(-a * dt)
+            e2 = ea * ea
+            x1, x2 = x[c, 0, i], x[c, 1, i]
+            new1 = ea * x1
+            new2 = ea * (dt * x1 + x2)
+            q11 = (1.0 - e2) / (2.0 * a)
+            q12 = (1.0 - e2 * (1.0 + 2.0 * a * dt)) / (4.0 * a * a)
+            q22 = (2.0 - e2 * (2.0 + 4.0 * a * dt + 4.0 * a * a * dt * dt)) / (8.0 * a ** 3.0)
+            l11 = np.sqrt(q11)
+            l21 = q12 / l11
+            l22 = np.sqrt(max(q22 - l21 * l21, 0.0))
+            x[c, 0, i] = new1 + l11 * z[1 + 2 * c, i]
+            x[c, 1, i] = new2 + l21 * z[1 + 2 * c, i] + l22 * z[2 + 2 * c, i]

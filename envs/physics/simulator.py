@@ -352,13 +352,9 @@ class LauncherSim:
         """
         n = self.n
         # contiguous copies: NumPy's loops over broadcast (stride-0) views are slow
-        u = Inputs(
-            np.ascontiguousarray(np.broadcast_to(np.asarray(motor_force_N, dtype=float), (n,))),
-            None if wind_f is None else np.ascontiguousarray(np.broadcast_to(
-                np.asarray(wind_f, dtype=float).reshape(3, -1), (3, n))),
-            None if uav_force_f is None else np.ascontiguousarray(np.broadcast_to(
-                np.asarray(uav_force_f, dtype=float).reshape(3, -1), (3, n))),
-        )
+        u = Inputs(_per_copy(motor_force_N, (n,)),
+                   None if wind_f is None else _per_copy(wind_f, (3, n)),
+                   None if uav_force_f is None else _per_copy(uav_force_f, (3, n)))
         held = None
         if controls is not None and not hasattr(controls, "command"):
             held = np.asarray(controls, dtype=float)
@@ -644,6 +640,17 @@ class LauncherSim:
             mag = np.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
             np.maximum(ev.peak_reaction_force_N, mag, out=ev.peak_reaction_force_N)
             np.maximum(ev.step_peak_reaction_force_N, mag, out=ev.step_peak_reaction_force_N)
+
+
+def _per_copy(a: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """An input as a contiguous float64 array of ``shape`` (scalars and (3,) broadcast)."""
+    if isinstance(a, np.ndarray) and a.shape == shape and a.dtype == np.float64 and \
+            a.flags.c_contiguous:
+        return a
+    arr = np.asarray(a, dtype=float)
+    if len(shape) == 2:
+        arr = arr.reshape(3, -1)
+    return np.ascontiguousarray(np.broadcast_to(arr, shape))
 
 
 def _plain(a: np.ndarray) -> np.ndarray:
