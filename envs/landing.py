@@ -40,7 +40,7 @@ from envs.config import (
     reset_option,
 )
 from envs.faces import RENDER_MODES, BatchVectorEnv, SingleEnv, check_actions, check_render_mode
-from envs.physics import LauncherSim, Phase, load_params, rest_state, uav_flight_state
+from envs.physics import LauncherSim, Phase, kernel, load_params, rest_state, uav_flight_state
 from envs.physics import quantities as qty
 from envs.physics.frames import quat_to_matrix
 from envs.physics.prediction import UavFlight
@@ -586,6 +586,12 @@ class LandingTask:
         scenario's steady wind).
         """
         sim = self.sim
+        if idx is None and sim.backend == "compiled":  # the same arithmetic, one loop
+            wind = getattr(self, "_wind", None)
+            out = np.empty((len(UAV_SAMPLE), sim.n))
+            kernel.uav_sample(sim.state, sim.kernel_rows(), np.zeros((3, sim.n)) if wind is None
+                              else np.ascontiguousarray(wind, dtype=float), out)
+            return out
         y = sim.state if idx is None else sim.state[:, idx]
         model = sim.model if idx is None else sim.model.take(idx)
         r_b = qty.uav_matrix(y)
@@ -617,12 +623,18 @@ class LandingTask:
         with the cart's own state now.
         """
         sim = self.sim
-        y = sim.state if idx is None else sim.state[:, idx]
-        model = sim.model if idx is None else sim.model.take(idx)
         if self.telemetry is None or true:
             uav = self._uav_sample(idx)
         else:
             uav = (self.telemetry.held if idx is None else self.telemetry.held[idx]).T
+        if idx is None and sim.backend == "compiled":  # the same arithmetic, one loop
+            out = np.empty((len(self.obs_names), sim.n))
+            age = np.zeros(sim.n) if self.telemetry is None or true else self.telemetry.age_s
+            kernel.landing_obs(sim.state, sim.kernel_rows(), np.ascontiguousarray(uav), sim.phase,
+                               sim.modes.latched, age, float(self.cfg.track.end_x), out)
+            return out
+        y = sim.state if idx is None else sim.state[:, idx]
+        model = sim.model if idx is None else sim.model.take(idx)
         r_s = qty.cart_matrix(y)
         o = qty.cart_origin_f(y, model, r_s)
         pz = model.platform_z

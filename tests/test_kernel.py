@@ -91,6 +91,10 @@ def _fly(tasks, seconds, pick=None):
         out = [t.step(action) for t in tasks]
         obs = [o[0] for o in out]
         np.testing.assert_allclose(out[0][1], out[1][1], rtol=1e-8, atol=1e-8)  # rewards
+        np.testing.assert_allclose(obs[0], obs[1], rtol=1e-5, atol=1e-6)  # float32
+        for true in (False, True):  # the raw quantities, and what the oracle reads
+            np.testing.assert_allclose(tasks[0]._raw_obs(None, true), tasks[1]._raw_obs(
+                None, true), rtol=1e-9, atol=1e-9)
     return obs
 
 

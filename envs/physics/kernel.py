@@ -1246,3 +1246,83 @@ if AVAILABLE:
                       scratch, stop_below, x_max, ground, crashed, t_max)
 else:  # pragma: no cover
     fly_parallel = fly
+
+
+# ---- the landing task's observed quantities (envs.landing: _uav_sample, _raw_obs) -------------
+@jit
+def uav_sample(y, P, wind, out):
+    """The UAV's own quantities (``envs.landing.UAV_SAMPLE``) of every copy into ``out``.
+
+    P in ``f``, the centre of mass's velocity, pitch, pitch rate, airspeed and angle of
+    attack in the wind ``(3, N)``: ``LandingTask._uav_sample``'s arithmetic, per copy.
+    """
+    for i in range(y.shape[1]):
+        p = P[i]
+        r = _mat(y[16, i], y[17, i], y[18, i], y[19, i])
+        c0, c1, c2 = p[CONTACT_REL], p[CONTACT_REL + 1], p[CONTACT_REL + 2]
+        va0, va1, va2 = y[20, i] - wind[0, i], y[21, i] - wind[1, i], y[22, i] - wind[2, i]
+        u_b = (r[0] * va0 + r[3] * va1) + r[6] * va2
+        w_b = (r[2] * va0 + r[5] * va1) + r[8] * va2
+        for k in range(3):
+            out[k, i] = ((y[13 + k, i] + r[3 * k] * c0) + r[3 * k + 1] * c1) + r[3 * k + 2] * c2
+            out[3 + k, i] = y[20 + k, i]
+        out[6, i] = -math.asin(min(max(r[6], -1.0), 1.0))
+        out[7, i] = y[24, i]
+        out[8, i] = math.sqrt((va0 * va0 + va1 * va1) + va2 * va2)
+        out[9, i] = math.atan2(w_b, u_b)
+
+
+@jit
+def landing_obs(y, P, uav, phase, latched, age, end_x, out):
+    """``LandingTask._raw_obs`` of every copy, into ``out``.
+
+    The UAV's quantities ``uav`` ``(10, N)`` (true, or the telemetry's held sample) against
+    the cart's state now; rows 15-16 (the sample's age, the latch) where ``out`` has them.
+    """
+    for i in range(y.shape[1]):
+        p = P[i]
+        rs = _mat(y[3, i], y[4, i], y[5, i], y[6, i])
+        off = _rot(rs, p[R_GS], p[R_GS + 1], p[R_GS + 2])
+        pz = p[PLATFORM_Z]
+        plat0 = (y[0, i] - off[0]) + rs[2] * pz
+        plat1 = (y[1, i] - off[1]) + rs[5] * pz
+        plat2 = (y[2, i] - off[2]) + rs[8] * pz
+        out[0, i] = uav[0, i] - plat0
+        out[1, i] = uav[1, i] - plat1
+        out[2, i] = -(uav[2, i] - plat2)
+        out[3, i] = uav[3, i] - y[7, i]
+        out[4, i] = uav[4, i] - y[8, i]
+        out[5, i] = -(uav[5, i] - y[9, i])
+        for k in range(6, 10):
+            out[k, i] = uav[k, i]
+        out[10, i] = y[7, i]
+        out[11, i] = -math.asin(min(max(rs[6], -1.0), 1.0))
+        # the support gaps in the track frame (as the suspension computes them)
+        x2 = y[2, i]
+        r = rs
+        level = (p[R_FM] == 1.0 and p[R_FM + 4] == 1.0 and p[R_FM + 8] == 1.0
+                 and p[R_FM + 1] == 0.0 and p[R_FM + 2] == 0.0 and p[R_FM + 3] == 0.0
+                 and p[R_FM + 5] == 0.0 and p[R_FM + 6] == 0.0 and p[R_FM + 7] == 0.0)
+        if not level:
+            rf = (p[R_FM], p[R_FM + 1], p[R_FM + 2], p[R_FM + 3], p[R_FM + 4], p[R_FM + 5],
+                  p[R_FM + 6], p[R_FM + 7], p[R_FM + 8])
+            x2 = _rot_t(rf, y[0, i], y[1, i], y[2, i])[2]
+            r = (rf[0] * rs[0] + rf[3] * rs[3] + rf[6] * rs[6],
+                 rf[0] * rs[1] + rf[3] * rs[4] + rf[6] * rs[7],
+                 rf[0] * rs[2] + rf[3] * rs[5] + rf[6] * rs[8],
+                 rf[1] * rs[0] + rf[4] * rs[3] + rf[7] * rs[6],
+                 rf[1] * rs[1] + rf[4] * rs[4] + rf[7] * rs[7],
+                 rf[1] * rs[2] + rf[4] * rs[5] + rf[7] * rs[8],
+                 rf[2] * rs[0] + rf[5] * rs[3] + rf[8] * rs[6],
+                 rf[2] * rs[1] + rf[5] * rs[4] + rf[8] * rs[7],
+                 rf[2] * rs[2] + rf[5] * rs[5] + rf[8] * rs[8])
+        bz = p[BOX_Z]
+        gap = np.inf
+        for j in range(4):
+            gap = min(gap, (-(x2 + r[8] * bz) - r[6] * p[BOX_X + j]) - r[7] * p[BOX_X + 4 + j])
+        out[12, i] = gap
+        out[13, i] = 1.0 if phase[i] == CAPTURED else 0.0
+        out[14, i] = end_x - y[0, i]
+        if out.shape[0] > 15:
+            out[15, i] = age[i]
+            out[16, i] = 1.0 if latched[i] else 0.0

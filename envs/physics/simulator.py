@@ -403,6 +403,10 @@ class LauncherSim:
 
         return put_back
 
+    def kernel_rows(self) -> np.ndarray:
+        """The model's parameters as the compiled path reads them (``kernel.pack``)."""
+        return self._kernel_inputs()[1]
+
     def _kernel_inputs(self) -> tuple[Any, ...]:
         """The compiled path's view of the model, rebuilt when the model changes."""
         if self._compiled is None or self._compiled[0] is not self.model:
