@@ -43,6 +43,7 @@ from envs.faces import RENDER_MODES, BatchVectorEnv, SingleEnv, check_actions, c
 from envs.physics import LauncherSim, Phase, kernel, load_params, rest_state, uav_flight_state
 from envs.physics import quantities as qty
 from envs.physics.frames import quat_to_matrix
+from envs.physics.kernel import CAPTURED, jit
 from envs.physics.prediction import UavFlight
 from envs.recording import TrajectoryRecorder, frame_sample, reaction_force_f
 from envs.scenarios import ScenarioSet, Track, resolve
@@ -459,6 +460,19 @@ class LandingTask:
         self.steps += 1
         if self.recorder is not None:
             self.recorder.sample(force, a, wind)
+        settle = self._settle_compiled if sim.backend == "compiled" else self._settle
+        reward, terminated, truncated, terms, raw = settle(force, v_before)
+        self.last_reward_terms = terms
+        obs = self._delayed(self._noisy(raw, slice(None)), slice(None))
+        return obs, reward, terminated, truncated, {"reward_terms": terms}
+
+    def _settle(self, force: np.ndarray, v_before: np.ndarray) -> tuple[Any, ...]:
+        """Episode bookkeeping, termination and reward after the physics of a step.
+
+        Returns the reward, terminated, truncated, the reward terms and the raw observation.
+        """
+        n = self.num_envs
+        sim = self.sim
         y = sim.state
         ev = sim.events
         # episode bookkeeping
@@ -537,9 +551,33 @@ class LandingTask:
         reward = sum(terms.values())
         self.ret += reward
         self.task_ret += reward - terms["align_position"] - terms["align_speed"]
-        self.last_reward_terms = terms
-        obs = self._delayed(self._noisy(raw, slice(None)), slice(None))
-        return obs, reward, terminated, truncated, {"reward_terms": terms}
+        return reward, terminated, truncated, terms, raw
+
+    def _settle_compiled(self, force: np.ndarray, v_before: np.ndarray) -> tuple[Any, ...]:
+        """:meth:`_settle` in one compiled loop over copies (the same arithmetic)."""
+        sim, cfg, w = self.sim, self.cfg, self.cfg.reward
+        ev = sim.events
+        raw = self._raw_obs(None)
+        n = self.num_envs
+        terms = np.empty((len(REWARD_TERMS), n))
+        out = np.empty((3, n))
+        c = np.array([self.dt, cfg.track.end_x, cfg.track.begin_x,
+                      self.params.reaction.structural_limit_N, float(self.version == "v1"),
+                      float(cfg.box_contact_ends == "before_capture"), cfg.success_speed_mps,
+                      cfg.time_limit_s, cfg.upright_limit_rad, cfg.control.force_limit_N,
+                      w.gamma, w.force, w.peak_force, w.effort, w.time, w.capture, w.box_contact,
+                      w.success, w.failure, w.align_position, w.align_speed, w.align_height_m])
+        force = np.ascontiguousarray(force, dtype=float)
+        _settle_kernel(sim.state, sim.kernel_rows(), raw, force, v_before, sim.phase,
+                       sim.modes.latched, ev.miss_time_s, ev.box_contact_time_s,
+                       ev.touchdown_time_s, ev.crash_time_s, ev.peak_reaction_force_N,
+                       ev.step_peak_reaction_force_N, self.steps, c, self.energy,
+                       self.max_track, self.max_cart_pitch, self.failure, self.caught,
+                       self.succeeded, self.prev_peak, self.phi, self.ret, self.task_ret,
+                       self.slide0, self.slide, self.max_tilt, terms, out)
+        self.last_force = force
+        return (out[0], out[1] != 0.0, out[2] != 0.0,
+                {name: terms[k] for k, name in enumerate(REWARD_TERMS)}, raw)
 
     def _track_catch(self, y: np.ndarray, captured: np.ndarray) -> None:
         """The UAV's slide over the platform and its tilt since touchdown (Landing-v1)."""
@@ -882,6 +920,109 @@ class LandingTask:
     def resolved_config(self) -> dict[str, Any]:
         """The task config as a plain mapping (for run folders)."""
         return as_dict(self.cfg)
+
+
+#: the reward terms, in the order they are summed (``info["reward_terms"]``)
+REWARD_TERMS = ("align_position", "align_speed", "force", "peak_force", "effort", "time",
+                "capture", "box_contact", "success", "failure")
+_BOX, _TRACK_END, _TIPPED = (FAILURES.index(f) for f in ("box_contact", "track_end", "tipped"))
+
+
+@jit
+def _settle_kernel(y, P, raw, force, v_before, phase, latched, miss_t, box_t, td_t, crash_t,
+                   peak, step_peak, steps, c, energy, max_track, max_cart_pitch, failure, caught,
+                   succeeded, prev_peak, phi, ret, task_ret, slide0, slide, max_tilt, terms,
+                   out):
+    """``LandingTask._settle`` per copy: bookkeeping, termination, reward (its arithmetic).
+
+    ``c``: dt, track end, track begin, structural limit, v1 (0/1), box contact ends only
+    before capture (0/1), success speed, time limit, upright limit, force limit, then the
+    reward weights gamma, force, peak_force, effort, time, capture, box_contact, success,
+    failure, align_position, align_speed, align_height_m. ``out``: reward, terminated,
+    truncated (0/1); ``terms`` ``(10, N)`` in :data:`REWARD_TERMS` order.
+    """
+    dt, end_x, begin_x, limit, v1, before_capture = c[0], c[1], c[2], c[3], c[4], c[5]
+    speed_ok, t_limit, upright, f_limit = c[6], c[7], c[8], c[9]
+    gamma, w_force, w_peak, w_effort, w_time, w_capture = c[10], c[11], c[12], c[13], c[14], c[15]
+    w_box, w_success, w_failure, w_pos, w_speed, w_height = (c[16], c[17], c[18], c[19], c[20],
+                                                             c[21])
+    for i in range(y.shape[1]):
+        p = P[i]
+        energy[i] += abs(force[i]) * 0.5 * abs(v_before[i] + y[7, i]) * dt
+        max_track[i] = max(max_track[i], abs(y[0, i]))
+        max_cart_pitch[i] = max(max_cart_pitch[i], abs(raw[11, i]))
+        captured = phase[i] == CAPTURED
+        box = not np.isnan(box_t[i])
+        rb = kernel._mat(y[16, i], y[17, i], y[18, i], y[19, i])
+        checks = np.zeros(7, dtype=np.bool_)
+        checks[0] = not np.isnan(miss_t[i])
+        if not captured and v1 == 0.0:
+            c0, c1, c2 = p[kernel.CONTACT_REL], p[kernel.CONTACT_REL + 1], \
+                p[kernel.CONTACT_REL + 2]
+            checks[1] = -(((y[15, i] + rb[6] * c0) + rb[7] * c1) + rb[8] * c2) <= 0.0
+        checks[2] = box
+        checks[3] = y[0, i] > end_x or y[0, i] < begin_x
+        checks[4] = peak[i] > limit
+        if v1 != 0.0:
+            if captured and not np.isnan(td_t[i]):  # the slide and tilt since touchdown
+                rs = kernel._mat(y[3, i], y[4, i], y[5, i], y[6, i])
+                com = kernel._com_in_cart(p, y[:, i])
+                if np.isnan(slide0[0, i]):
+                    slide0[0, i], slide0[1, i] = com[0], com[1]
+                slide[i] = max(slide[i], np.hypot(com[0] - slide0[0, i], com[1] - slide0[1, i]))
+                cz = (rs[2] * rb[2] + rs[5] * rb[5]) + rs[8] * rb[8]
+                max_tilt[i] = max(max_tilt[i], np.arccos(min(max(cz, -1.0), 1.0)))
+            checks[5] = not np.isnan(crash_t[i])
+            checks[6] = max_tilt[i] > upright
+        fail = -1
+        for code in range(7):
+            if checks[code]:
+                fail = code
+                break
+        new_fail = fail >= 0 and failure[i] < 0
+        if new_fail:
+            failure[i] = fail
+        is_box = fail == _BOX
+        runs_on = (box and captured and is_box and before_capture != 0.0) or fail == _TIPPED
+        ends = (fail >= 0 and not runs_on) or checks[_TRACK_END]
+        stopped = captured and abs(y[7, i]) < speed_ok and abs(y[20, i] - y[7, i]) < speed_ok
+        if v1 != 0.0:
+            stopped = stopped and latched[i]
+        success = stopped and failure[i] < 0
+        terminated = ends or stopped
+        truncated = not terminated and steps[i] * dt >= t_limit - 1e-9
+        new_catch = not np.isnan(td_t[i]) and not caught[i]
+        caught[i] = caught[i] or new_catch
+        succeeded[i] = succeeded[i] or success
+        pre = not captured and np.isnan(td_t[i]) and not terminated
+        phi_p = phi_v = 0.0
+        if pre:  # the shaping potentials (LandingTask._potentials)
+            h = max(raw[2, i], 0.0)
+            t_go = min(h / max(-raw[5, i], 0.5), 10.0)
+            miss = abs(raw[0, i] + raw[3, i] * t_go)
+            close = w_height / (w_height + h)
+            phi_p = -w_pos * min(miss, 50.0) / 10.0
+            phi_v = -w_speed * close * min(abs(raw[3, i]), 20.0) / 5.0
+        terms[0, i] = gamma * phi_p - phi[0, i]
+        terms[1, i] = gamma * phi_v - phi[1, i]
+        terms[2, i] = -w_force * dt * step_peak[i] / limit
+        terms[3, i] = -w_peak * (peak[i] - prev_peak[i]) / limit
+        terms[4, i] = -w_effort * dt * (force[i] / f_limit) ** 2
+        terms[5, i] = -w_time * dt
+        terms[6, i] = w_capture if new_catch else 0.0
+        terms[7, i] = -w_box if new_fail and is_box else 0.0
+        terms[8, i] = w_success if success else 0.0
+        terms[9, i] = -w_failure if new_fail and not is_box else 0.0
+        prev_peak[i] = peak[i]
+        phi[0, i], phi[1, i] = phi_p, phi_v
+        reward = 0.0
+        for k in range(10):
+            reward = reward + terms[k, i]
+        ret[i] += reward
+        task_ret[i] += reward - terms[0, i] - terms[1, i]
+        out[0, i] = reward
+        out[1, i] = 1.0 if terminated else 0.0
+        out[2, i] = 1.0 if truncated else 0.0
 
 
 def _uav_rhs(model: Any, wind: np.ndarray, controls: np.ndarray | None = None) -> Any:

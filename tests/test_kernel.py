@@ -91,10 +91,19 @@ def _fly(tasks, seconds, pick=None):
         out = [t.step(action) for t in tasks]
         obs = [o[0] for o in out]
         np.testing.assert_allclose(out[0][1], out[1][1], rtol=1e-8, atol=1e-8)  # rewards
+        for k in (2, 3):  # terminated, truncated
+            np.testing.assert_array_equal(out[0][k], out[1][k])
+        for name, term in out[0][4]["reward_terms"].items():
+            np.testing.assert_allclose(term, out[1][4]["reward_terms"][name], rtol=1e-8,
+                                       atol=1e-8, err_msg=name)
         np.testing.assert_allclose(obs[0], obs[1], rtol=1e-5, atol=1e-6)  # float32
         for true in (False, True):  # the raw quantities, and what the oracle reads
             np.testing.assert_allclose(tasks[0]._raw_obs(None, true), tasks[1]._raw_obs(
                 None, true), rtol=1e-9, atol=1e-9)
+    for name in ("energy", "max_track", "max_cart_pitch", "prev_peak", "phi", "ret",
+                 "task_ret", "slide0", "slide", "max_tilt", "failure", "caught", "succeeded"):
+        np.testing.assert_allclose(getattr(tasks[0], name), getattr(tasks[1], name), rtol=1e-8,
+                                   atol=1e-8, err_msg=name)
     return obs
 
 
