@@ -206,17 +206,7 @@ def bench_ppo(config: str | Path = ROOT / "configs" / "landing_ppo.yaml",
     torch.set_num_threads(cfg.torch_threads)
     with backend(backend_name):
         venv = build_env(cfg)
-    timed_env = residual_env(venv) or base_env(venv)
-    spent = [0.0]
-    inner = timed_env.step_wait
-
-    def timed() -> Any:
-        t = time.perf_counter()
-        out = inner()
-        spent[0] += time.perf_counter() - t
-        return out
-
-    timed_env.step_wait = timed  # type: ignore[method-assign]
+    spent = _time_step_wait(residual_env(venv) or base_env(venv))
     model = build_model(cfg, venv, None)
     t0 = time.perf_counter()
     model.learn(timesteps)
@@ -228,6 +218,21 @@ def bench_ppo(config: str | Path = ROOT / "configs" / "landing_ppo.yaml",
             "n_steps": kw.get("n_steps"), "batch_size": kw.get("batch_size"),
             "n_epochs": kw.get("n_epochs"), "residual": cfg.residual.base,
             "backend": base_env(venv).task.sim.backend}
+
+
+def _time_step_wait(venv: Any) -> list[float]:
+    """Add the wall time of every ``venv.step_wait`` into the returned one-element list."""
+    spent = [0.0]
+    inner = venv.step_wait
+
+    def timed() -> Any:
+        t = time.perf_counter()
+        out = inner()
+        spent[0] += time.perf_counter() - t
+        return out
+
+    venv.step_wait = timed
+    return spent
 
 
 def bench_ppo_single(timesteps: int = 4096, backend_name: str | None = None,
@@ -249,16 +254,7 @@ def bench_ppo_single(timesteps: int = 4096, backend_name: str | None = None,
     with backend(backend_name):
         venv = DummyVecEnv([lambda: gym.make(env_id)])
     used = venv.envs[0].unwrapped.task.sim.backend
-    spent = [0.0]
-    inner = venv.step_wait
-
-    def timed() -> Any:
-        t = time.perf_counter()
-        out = inner()
-        spent[0] += time.perf_counter() - t
-        return out
-
-    venv.step_wait = timed  # type: ignore[method-assign]
+    spent = _time_step_wait(venv)
     model = PPO("MlpPolicy", venv, seed=0, device="cpu")
     t0 = time.perf_counter()
     model.learn(timesteps)

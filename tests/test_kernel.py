@@ -326,3 +326,23 @@ def test_compiled_telemetry_is_the_numpy_link(monkeypatch):
             np.testing.assert_allclose(value, getattr(b, name), rtol=0, atol=1e-15,
                                        err_msg=name)
     assert a.n_lost.sum() > 0 and (a.held_step > 0).all()
+
+
+def test_an_inclined_tilted_track_agrees():
+    """The track frame apart from f (inclination, tilt): the attached run of a take-off."""
+    import warnings
+
+    from envs.physics import Phase, load_params, rest_state
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        params = load_params("gabriel")
+    over = {"environment.track_inclination_rad": np.array([0.0, 0.02, -0.01]),
+            "environment.track_tilt_rad": np.array([0.0, 0.004, 0.01])}
+    sims = [LauncherSim(params, 3, over, backend=b) for b in ("numpy", "compiled")]
+    for sim in sims:
+        sim.set_state(rest_state(sim.model, 0.0, loaded=True), Phase.ATTACHED)
+        for _ in range(30):
+            sim.step(np.array([2000.0, 2200.0, 1800.0]), substeps=50)
+    assert (sims[0].state[0] > 20.0).all()
+    assert_parity(*sims)

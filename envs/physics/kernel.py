@@ -243,6 +243,34 @@ def _euler(p, at_i, at_inv, diag, w0, w1, w2, m0, m1, m2):
 
 # ---- forces --------------------------------------------------------------------------
 @jit
+def _level(p):
+    """Whether the track frame is ``f`` itself (R_fm the identity)."""
+    return (p[R_FM] == 1.0 and p[R_FM + 4] == 1.0 and p[R_FM + 8] == 1.0
+            and p[R_FM + 1] == 0.0 and p[R_FM + 2] == 0.0 and p[R_FM + 3] == 0.0
+            and p[R_FM + 5] == 0.0 and p[R_FM + 6] == 0.0 and p[R_FM + 7] == 0.0)
+
+
+@jit
+def _r_fm(p):
+    return (p[R_FM], p[R_FM + 1], p[R_FM + 2], p[R_FM + 3], p[R_FM + 4], p[R_FM + 5],
+            p[R_FM + 6], p[R_FM + 7], p[R_FM + 8])
+
+
+@jit
+def _in_track(rf, rs):
+    """``R_fm^T R_s``: the cart's attitude relative to the track (frames.matmul_t)."""
+    return (rf[0] * rs[0] + rf[3] * rs[3] + rf[6] * rs[6],
+            rf[0] * rs[1] + rf[3] * rs[4] + rf[6] * rs[7],
+            rf[0] * rs[2] + rf[3] * rs[5] + rf[6] * rs[8],
+            rf[1] * rs[0] + rf[4] * rs[3] + rf[7] * rs[6],
+            rf[1] * rs[1] + rf[4] * rs[4] + rf[7] * rs[7],
+            rf[1] * rs[2] + rf[4] * rs[5] + rf[7] * rs[8],
+            rf[2] * rs[0] + rf[5] * rs[3] + rf[8] * rs[6],
+            rf[2] * rs[1] + rf[5] * rs[4] + rf[8] * rs[7],
+            rf[2] * rs[2] + rf[5] * rs[5] + rf[8] * rs[8])
+
+
+@jit
 def _box(p, j, x2, r, bz, cool_h, aux):
     """Box ``j``'s gap (into ``aux``) and normal force: Meissner law, contact, k_z spring."""
     bx, by = p[BOX_X + j], p[BOX_X + 4 + j]
@@ -258,24 +286,13 @@ def _box(p, j, x2, r, bz, cool_h, aux):
 def _suspension(p, xs0, xs1, xs2, vs0, vs1, vs2, rs, wf0, wf1, wf2, cool_h, cool_pitch,
                 cool_roll, cool_sums, cmd, aux):
     """dynamics.suspension for one copy: force and moment on the cart (f)."""
-    level = (p[R_FM] == 1.0 and p[R_FM + 4] == 1.0 and p[R_FM + 8] == 1.0
-             and p[R_FM + 1] == 0.0 and p[R_FM + 2] == 0.0 and p[R_FM + 3] == 0.0
-             and p[R_FM + 5] == 0.0 and p[R_FM + 6] == 0.0 and p[R_FM + 7] == 0.0)
+    level = _level(p)
     if level:
         r = rs
         x0, x1, x2, v0, v1, v2, w0, w1, w2 = xs0, xs1, xs2, vs0, vs1, vs2, wf0, wf1, wf2
     else:
-        rf = (p[R_FM], p[R_FM + 1], p[R_FM + 2], p[R_FM + 3], p[R_FM + 4], p[R_FM + 5],
-              p[R_FM + 6], p[R_FM + 7], p[R_FM + 8])
-        r = (rf[0] * rs[0] + rf[3] * rs[3] + rf[6] * rs[6],
-             rf[0] * rs[1] + rf[3] * rs[4] + rf[6] * rs[7],
-             rf[0] * rs[2] + rf[3] * rs[5] + rf[6] * rs[8],
-             rf[1] * rs[0] + rf[4] * rs[3] + rf[7] * rs[6],
-             rf[1] * rs[1] + rf[4] * rs[4] + rf[7] * rs[7],
-             rf[1] * rs[2] + rf[4] * rs[5] + rf[7] * rs[8],
-             rf[2] * rs[0] + rf[5] * rs[3] + rf[8] * rs[6],
-             rf[2] * rs[1] + rf[5] * rs[4] + rf[8] * rs[7],
-             rf[2] * rs[2] + rf[5] * rs[5] + rf[8] * rs[8])
+        rf = _r_fm(p)
+        r = _in_track(rf, rs)
         x0, x1, x2 = _rot_t(rf, xs0, xs1, xs2)
         v0, v1, v2 = _rot_t(rf, vs0, vs1, vs2)
         w0, w1, w2 = _rot_t(rf, wf0, wf1, wf2)
@@ -326,8 +343,7 @@ def _suspension(p, xs0, xs1, xs2, vs0, vs1, vs2, rs, wf0, wf1, wf2, cool_h, cool
     c = _cross(a0, a1, a2, thrust, 0.0, spring)
     m0, m1, m2 = m0 + c[0], m1 + c[1], m2 + c[2]
     if not level:
-        rf = (p[R_FM], p[R_FM + 1], p[R_FM + 2], p[R_FM + 3], p[R_FM + 4], p[R_FM + 5],
-              p[R_FM + 6], p[R_FM + 7], p[R_FM + 8])
+        rf = _r_fm(p)
         f0, f1, f2 = _rot(rf, f0, f1, f2)
         m0, m1, m2 = _rot(rf, m0, m1, m2)
     return f0, f1, f2, m0, m1, m2
@@ -820,6 +836,23 @@ def _autopilot(a, y, wind, dt, captured, mem, i):
     return 0.0, 0.0, a[AP_THRUST0]
 
 
+@jit
+def _actuate(p, act, i, u0, u1, u2, h, sc):
+    """actuators.Actuators.update of copy ``i``: clip the commands, lag over ``h``."""
+    lim = p[ELEV_LIM]
+    de = min(max(u0, -lim), lim)
+    lim = p[AIL_LIM]
+    da = min(max(u1, -lim), lim)
+    th = min(max(u2, 0.0), p[THRUST_MAX])
+    a_s = -math.expm1(-h / p[SERVO_TAU])
+    a_t = -math.expm1(-h / p[THRUST_TAU])
+    act[0, i] += a_s * (de - act[0, i])
+    act[1, i] += a_s * (da - act[1, i])
+    act[2, i] += a_t * (th - act[2, i])
+    for j in range(3):
+        sc[23 + j] = act[j, i]
+
+
 # ---- the simulator's step (simulator.LauncherSim.step) -----------------------------------------
 # one-dimensional event records (EventLog), in this order
 (E_LIFT_T, E_LIFT_V, E_LIFT_X, E_TD_T, E_TD_X, E_MISS_T, E_BOX_T, E_LATCH_T, E_UNLATCH_T,
@@ -882,18 +915,7 @@ def _advance_copy(i, y, t, lag, phase, armed, clear, anchor_s, cool_h, cool_pitc
                 u0, u1, u2 = _autopilot(ap_rows[i], ys, sc[17:20], h, ph == CAPTURED, ap_mem, i)
             else:
                 u0, u1, u2 = ctrl[0, i], ctrl[1, i], ctrl[2, i]
-            lim = p[ELEV_LIM]
-            de = min(max(u0, -lim), lim)
-            lim = p[AIL_LIM]
-            da = min(max(u1, -lim), lim)
-            th = min(max(u2, 0.0), p[THRUST_MAX])
-            a_s = -math.expm1(-h / p[SERVO_TAU])
-            a_t = -math.expm1(-h / p[THRUST_TAU])
-            act[0, i] += a_s * (de - act[0, i])
-            act[1, i] += a_s * (da - act[1, i])
-            act[2, i] += a_t * (th - act[2, i])
-            for j in range(3):
-                sc[23 + j] = act[j, i]
+            _actuate(p, act, i, u0, u1, u2, h, sc)
         _rk4(p, ti, ys, h, y1, w, a0, a1, ph, lat, sc, use_ctrl, platform, skid, diag, cmd)
         _finish(p, y1, ph)
         # metrics of the step (at its start)
@@ -1163,18 +1185,7 @@ def _fly_copy(i, uav, t, live, P, skid, tips, use_skids, plane, dt, nsub, wind, 
             break
         if ctrl_mode == CTRL_AUTOPILOT:
             u0, u1, u2 = _autopilot(ap_rows[i], ys, sc[17:20], dt, False, ap_mem, i)
-            lim = p[ELEV_LIM]
-            de = min(max(u0, -lim), lim)
-            lim = p[AIL_LIM]
-            da = min(max(u1, -lim), lim)
-            th = min(max(u2, 0.0), p[THRUST_MAX])
-            a_s = -math.expm1(-dt / p[SERVO_TAU])
-            a_t = -math.expm1(-dt / p[THRUST_TAU])
-            act[0, i] += a_s * (de - act[0, i])
-            act[1, i] += a_s * (da - act[1, i])
-            act[2, i] += a_t * (th - act[2, i])
-            for j in range(3):
-                sc[23 + j] = act[j, i]
+            _actuate(p, act, i, u0, u1, u2, dt, sc)
         k1, k2, k3, k4, tmp = w[2], w[3], w[4], w[5], w[6]
         half = 0.5 * dt
         _uav_rhs(p, ti, ys, k1, sc[17:20], use_ctrl, sc[23:26], diag_b, sc[20:23])
@@ -1300,22 +1311,10 @@ def landing_obs(y, P, uav, phase, latched, age, end_x, out):
         # the support gaps in the track frame (as the suspension computes them)
         x2 = y[2, i]
         r = rs
-        level = (p[R_FM] == 1.0 and p[R_FM + 4] == 1.0 and p[R_FM + 8] == 1.0
-                 and p[R_FM + 1] == 0.0 and p[R_FM + 2] == 0.0 and p[R_FM + 3] == 0.0
-                 and p[R_FM + 5] == 0.0 and p[R_FM + 6] == 0.0 and p[R_FM + 7] == 0.0)
-        if not level:
-            rf = (p[R_FM], p[R_FM + 1], p[R_FM + 2], p[R_FM + 3], p[R_FM + 4], p[R_FM + 5],
-                  p[R_FM + 6], p[R_FM + 7], p[R_FM + 8])
+        if not _level(p):
+            rf = _r_fm(p)
             x2 = _rot_t(rf, y[0, i], y[1, i], y[2, i])[2]
-            r = (rf[0] * rs[0] + rf[3] * rs[3] + rf[6] * rs[6],
-                 rf[0] * rs[1] + rf[3] * rs[4] + rf[6] * rs[7],
-                 rf[0] * rs[2] + rf[3] * rs[5] + rf[6] * rs[8],
-                 rf[1] * rs[0] + rf[4] * rs[3] + rf[7] * rs[6],
-                 rf[1] * rs[1] + rf[4] * rs[4] + rf[7] * rs[7],
-                 rf[1] * rs[2] + rf[4] * rs[5] + rf[7] * rs[8],
-                 rf[2] * rs[0] + rf[5] * rs[3] + rf[8] * rs[6],
-                 rf[2] * rs[1] + rf[5] * rs[4] + rf[8] * rs[7],
-                 rf[2] * rs[2] + rf[5] * rs[5] + rf[8] * rs[8])
+            r = _in_track(rf, rs)
         bz = p[BOX_Z]
         gap = np.inf
         for j in range(4):
