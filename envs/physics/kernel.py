@@ -135,29 +135,32 @@ ATTACHED, FREE, CAPTURED, CRASHED = 0, 1, 2, 3
 CTRL_NONE, CTRL_COMMAND, CTRL_POSITION, CTRL_AUTOPILOT = 0, 1, 2, 3
 
 
-def _flatten(value: Any, n: int) -> list[np.ndarray]:
-    """Rows ``(n,)`` of one model attribute (a float, an (N,) array or a tuple of them)."""
+def _fill(out: np.ndarray, at: int, value: Any) -> int:
+    """Write one model attribute into the columns from ``at`` of ``out``; the next column.
+
+    The attribute: a float, an (N,) array, per-box (4, 1) columns or a tuple of them.
+    """
     if isinstance(value, tuple):
-        rows: list[np.ndarray] = []
         for v in value:
-            rows.extend(_flatten(v, n))
-        return rows
+            at = _fill(out, at, v)
+        return at
     arr = np.asarray(value, dtype=float)
-    if arr.ndim == 2:  # per-box (4, 1) columns: one row per box
-        return [np.broadcast_to(a, (n,)) for a in arr[:, 0]]
-    return [np.broadcast_to(arr, (n,))]
+    if arr.ndim == 2:  # per-box (4, 1) columns: one column per box
+        out[:, at:at + arr.shape[0]] = arr[:, 0]
+        return at + arr.shape[0]
+    out[:, at] = arr
+    return at + 1
 
 
 def pack(model: Any) -> np.ndarray:
     """The ``(N, NP)`` parameter rows of a :class:`~envs.physics.model.PhysicsModel`."""
-    n = model.num_copies
-    rows: list[np.ndarray] = []
-    for _name, attr, size in _LAYOUT:
-        got = _flatten(getattr(model, attr), n)
-        if len(got) != size:
-            raise ValueError(f"kernel layout: {attr} has {len(got)} values, expected {size}")
-        rows.extend(got)
-    return np.ascontiguousarray(np.stack(rows, axis=1))
+    out = np.empty((model.num_copies, NP))
+    for name, attr, size in _LAYOUT:
+        end = _fill(out, OFFSETS[name], getattr(model, attr))
+        if end - OFFSETS[name] != size:
+            raise ValueError(f"kernel layout: {attr} has {end - OFFSETS[name]} values, "
+                             f"expected {size}")
+    return out
 
 
 def points(rel: tuple[np.ndarray, ...]) -> np.ndarray:
