@@ -1,7 +1,9 @@
-"""Physics core of maglaunch: the coupled cart-UAV model in vectorised NumPy.
+"""Physics core of maglaunch: the coupled cart-UAV model, batched over copies.
 
-Pure NumPy (and SciPy for the reference integrator); knows nothing of Gymnasium or SB3.
-Data flows one way: parameters -> state -> forces -> derivative -> integrator -> simulator.
+Vectorised NumPy (and SciPy for the reference integrator), and the same model compiled
+per copy with numba where it is installed (``kernel``, the simulator's default then);
+knows nothing of Gymnasium or SB3. Data flows one way: parameters -> state -> forces ->
+derivative -> integrator -> simulator.
 """
 
 from .dynamics import Aux, Inputs, Modes, derivative
