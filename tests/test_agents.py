@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from agents.policies import PolicyError, make_policy
+from agents.rollout import run_landing
 from envs.recording import load_trajectory
-from evaluation.evaluate import run_landing
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = {"scenario_pool": {"size": 48}}

@@ -347,7 +347,7 @@ def test_autopilot_alone_over_200_draws():
 
 @pytest.mark.slow
 def test_baselines_catch_the_autopilot_over_200_draws():
-    from evaluation.evaluate import run_landing
+    from agents.rollout import run_landing
 
     for policy, target in (("oracle", 0.99), ("intercept", 0.98)):
         rows, _ = run_landing(policy, "random:2026:200", 1, 0, version="v1")

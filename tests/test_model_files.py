@@ -18,6 +18,7 @@ import torch
 import yaml
 
 import agents.policies as policies
+from agents import rollout
 from agents.model_files import SUPPLIED, ModelFileError, load_model
 from agents.policies import PolicyError, make_policy
 from envs.landing import LandingTask
@@ -101,7 +102,7 @@ def test_evaluate_cli_ignores_supplied_payloads_and_refuses_others(tmp_path, cap
     # the payload is ignored: the shipped model's episode, to the printed digit
     with open(out / "episodes.csv", newline="") as fh:
         (row,) = list(csv.DictReader(fh))
-    ref, _ = evaluate.run_landing("pretrained:landing-ppo-v0", "nominal", 1, 0)
+    ref, _ = rollout.run_landing("pretrained:landing-ppo-v0", "nominal", 1, 0)
     assert float(row["peak_reaction_force_N"]) == ref[0]["peak_reaction_force_N"]
     assert float(row["return"]) == ref[0]["return"]
     # a payload under a key the project does not supply: refused, named, never run

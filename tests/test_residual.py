@@ -14,7 +14,7 @@ from agents.residual import (
     controller_state,
     load_controller_state,
 )
-from evaluation.evaluate import run_landing
+from agents.rollout import run_landing
 
 SMALL = {"scenario_pool": {"size": 48}}
 LANDING = "MagLaunch/Landing-v0"

@@ -219,7 +219,7 @@ def evaluate_model(model: Any, venv: Any, cfg: TrainConfig) -> dict[str, float]:
 
     e = cfg.eval
     if cfg.env.id in LANDING_IDS:
-        from evaluation.evaluate import run_landing
+        from agents.rollout import run_landing
 
         policy: Any = Current()
         if cfg.residual.base is not None:
@@ -241,7 +241,7 @@ def evaluate_model(model: Any, venv: Any, cfg: TrainConfig) -> dict[str, float]:
         f = np.array([r["peak_reaction_force_N"] for r in rows if r["captured"]], dtype=float)
         out["peak_reaction_force_p95_N"] = float(np.percentile(f, 95)) if f.size else float("nan")
         return out
-    from evaluation.evaluate import run_takeoff
+    from agents.rollout import run_takeoff
 
     rows = run_takeoff(Current(), e.scenario if e.scenario.startswith("random:") else
                        "random:123:64", 1, e.seed, cfg.env.kwargs.get("config"))
