@@ -70,6 +70,8 @@ def write(tmp_path, name, data):
 
 def check_run_folder(run: Path):
     assert (run / "config.yaml").is_file() and (run / "command.txt").is_file()
+    task = yaml.safe_load((run / "task.yaml").read_text())  # every task setting, resolved
+    assert {"physics_dt_s", "control_period_s", "physics"} <= set(task)
     assert any((run / "tb").rglob("events.out.tfevents.*"))
     ckpts = sorted((run / "checkpoints").glob("step_*"))
     assert ckpts and all((c / f).is_file() for c in ckpts for f in (
@@ -189,3 +191,25 @@ def test_bad_training_input(tmp_path):
     good = write(tmp_path, "good.yaml", SMALL_PPO)
     r = train("--config", str(good), "--run-dir", str(tmp_path / "z"), "--set", "evl.every=5")
     assert r.returncode == 2 and "unknown config key" in r.stderr and "evl" in r.stderr
+
+
+def test_the_shaping_discount_is_the_learners_and_a_resume_keeps_the_task_settings(
+        tmp_path, capsys):
+    from training.train import main
+
+    bad = write(tmp_path, "gamma.yaml", {**SMALL_PPO, "algo_kwargs": {
+        **SMALL_PPO["algo_kwargs"], "gamma": 0.95}})
+    assert main(["--no-progress", "--config", str(bad), "--run-dir", str(tmp_path / "g")]) == 2
+    err = capsys.readouterr().err
+    assert "reward.gamma = 0.99" in err and "algo_kwargs.gamma = 0.95" in err
+    run = tmp_path / "run"
+    tiny = write(tmp_path, "tiny.yaml", {**SMALL_PPO, "total_timesteps": 1024,
+                                         "checkpoint_every": 1024})
+    assert main(["--no-progress", "--config", str(tiny), "--run-dir", str(run)]) == 0
+    task = yaml.safe_load((run / "task.yaml").read_text())
+    assert task["time_limit_s"] == 2.0 and task["reward"]["effort"] == 0.05
+    capsys.readouterr()
+    assert main(["--no-progress", "--resume", str(run), "--set",
+                 "env.kwargs.config.reward.effort=0.5"]) == 2
+    err = capsys.readouterr().err
+    assert "reward.effort = 0.5 (was 0.05)" in err and "changed since the run started" in err

@@ -57,6 +57,7 @@ def build_env(cfg: TrainConfig, num_envs: int | None = None) -> Any:
 
     n = num_envs or cfg.env.num_envs
     base = make_sb3_vec_env(cfg.env.id, n, seed=cfg.seed, **cfg.env.kwargs)
+    task = base.task
     if cfg.residual.base is not None:
         from agents.policies import make_base
         from agents.residual import ResidualVecEnv
@@ -64,6 +65,12 @@ def build_env(cfg: TrainConfig, num_envs: int | None = None) -> Any:
         base = ResidualVecEnv(base, make_base(str(cfg.residual.base), base.task, cfg.env.id),
                               cfg.residual.scale, cfg.residual.envelope)
     gamma = float(cfg.algo_kwargs.get("gamma", 0.99))
+    shaping = getattr(getattr(task.cfg, "reward", None), "gamma", None)
+    if shaping is not None and shaping != gamma:
+        raise ConfigError(
+            f"reward.gamma = {shaping} (the task's shaping discount) is not allowed with "
+            f"algo_kwargs.gamma = {gamma}: potential-based shaping keeps the optimal policy "
+            "only with the learner's own discount; set both to the same value")
     return VecNormalize(VecMonitor(base), norm_obs=cfg.normalize.obs,
                         norm_reward=cfg.normalize.reward, clip_obs=cfg.normalize.clip_obs,
                         clip_reward=cfg.normalize.clip_reward, gamma=gamma)
@@ -197,6 +204,36 @@ def save_policy(model: Any, venv: Any, cfg: TrainConfig, path: Path) -> None:
 
 def _write_text(path: Path, text: str) -> None:
     atomic_write(path, lambda fh: fh.write(text))
+
+
+def _task_settings(task: Any, run: Path, resume: bool) -> None:
+    """Write every task setting, resolved, to ``run/task.yaml``; a resume must find them.
+
+    ``config.yaml`` names the task config and its overrides; the task file it builds on may
+    change later. A resumed run whose resolved settings differ from the ones it started
+    with is refused (naming the first setting that changed) rather than silently following
+    the edit.
+    """
+    path = run / "task.yaml"
+    now = yaml.safe_load(yaml.safe_dump(task.resolved_config(), sort_keys=False))
+    if resume and path.is_file():
+        before = yaml.safe_load(path.read_text(encoding="utf-8"))
+        if before != now:
+            key = _first_difference(before, now)
+            raise ConfigError(f"--resume {run}: the task setting {key} changed since the run "
+                              f"started ({path.name}); resume with the settings it started "
+                              "with, or start a new run")
+        return
+    _write_text(path, yaml.safe_dump(now, sort_keys=False))
+
+
+def _first_difference(a: Any, b: Any, where: str = "") -> str:
+    """The dotted key of the first value that differs between two nested mappings."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in list(a) + [k for k in b if k not in a]:
+            if a.get(key) != b.get(key):
+                return _first_difference(a.get(key), b.get(key), f"{where}.{key}".lstrip("."))
+    return f"{where or '(all)'} = {b!r} (was {a!r})"
 
 
 def evaluate_model(model: Any, venv: Any, cfg: TrainConfig) -> dict[str, float]:
@@ -380,6 +417,7 @@ def train(cfg: TrainConfig, run: Path, resume: bool = False, progress: bool = Tr
     torch.set_num_threads(cfg.torch_threads)
     (run / "checkpoints").mkdir(parents=True, exist_ok=True)
     venv = build_env(cfg)
+    _task_settings(base_env(venv).task, run, resume)
     state = {"next_checkpoint": cfg.checkpoint_every, "next_eval": 0,
              "best_return": -float("inf"), "best_step": -1}
     ckpt = last_checkpoint(run) if resume else None
