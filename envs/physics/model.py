@@ -282,12 +282,25 @@ class PhysicsModel:
         self.com_attached_s = com_g  # combined CoM in s (floats or (N,) arrays)
 
     def take(self, idx: np.ndarray) -> PhysicsModel:
-        """The model of the copies ``idx`` (same values, arrays sliced)."""
+        """The model of the copies ``idx`` (same values, arrays sliced).
+
+        A model is not changed after it is built, so the sub-models of the last few index
+        sets are kept: a reset asks for the same copies' model several times.
+        """
         idx = np.asarray(idx)
+        takes = self.__dict__.setdefault("_takes", {})
+        key = (idx.dtype.str, idx.shape, idx.tobytes())
+        if key in takes:
+            return takes[key]
         if not self.params.per_copy:
             sub = object.__new__(PhysicsModel)
             sub.__dict__.update(self.__dict__)
+            sub._takes = {}
             sub.num_copies = int(idx.size)
             sub.params = self.params.take(idx)
-            return sub
-        return PhysicsModel(self.params.take(idx))
+        else:
+            sub = PhysicsModel(self.params.take(idx))
+        if len(takes) >= 8:
+            takes.pop(next(iter(takes)))
+        takes[key] = sub
+        return sub
