@@ -4,7 +4,7 @@
 ``y`` into ``out`` (layout in :mod:`envs.physics.state`). It is a pure function of its
 arguments: the integrator, the event handling and the ``solve_ivp`` reference all call it.
 
-Forces and moments (``../shared/spec/model.md`` section 3), each a function below:
+Forces and moments (docs/model.md, "Forces"), each a function below:
 
 - gravity at each body's centre of mass;
 - the linear motor: thrust along ``x_m`` (clipped to the force limit) and a vertical

@@ -6,7 +6,7 @@ module declares for the field, that the source is given, that no key is unknown 
 missing, and that the value is allowed (a mass is positive, an inertia matrix symmetric
 positive definite, ...). A set may name another as its ``base`` and override some values.
 
-Two sets ship with the project (``../shared/spec/model.md`` section 4):
+Two sets ship with the project (``configs/physics/``; docs/model.md, "Calibration"):
 
 ``gabriel`` (default)
     the hardware as the papers state it;
