@@ -925,7 +925,9 @@ class LandingTask:
 #: the reward terms, in the order they are summed (``info["reward_terms"]``)
 REWARD_TERMS = ("align_position", "align_speed", "force", "peak_force", "effort", "time",
                 "capture", "box_contact", "success", "failure")
-_BOX, _TRACK_END, _TIPPED = (FAILURES.index(f) for f in ("box_contact", "track_end", "tipped"))
+(_MISSED, _HIT_TRACK, _BOX, _TRACK_END, _LIMIT, _CRASHED, _TIPPED) = (FAILURES.index(f) for f in (
+    "missed_platform", "hit_track", "box_contact", "track_end", "structural_limit", "crashed",
+    "tipped"))
 
 
 @jit
@@ -954,15 +956,16 @@ def _settle_kernel(y, P, raw, force, v_before, phase, latched, miss_t, box_t, td
         captured = phase[i] == CAPTURED
         box = not np.isnan(box_t[i])
         rb = kernel._mat(y[16, i], y[17, i], y[18, i], y[19, i])
-        checks = np.zeros(7, dtype=np.bool_)
-        checks[0] = not np.isnan(miss_t[i])
+        # the failures in FAILURES order; the first that holds is the copy's
+        missed = not np.isnan(miss_t[i])
+        hit_track = False
         if not captured and v1 == 0.0:
             c0, c1, c2 = p[kernel.CONTACT_REL], p[kernel.CONTACT_REL + 1], \
                 p[kernel.CONTACT_REL + 2]
-            checks[1] = -(((y[15, i] + rb[6] * c0) + rb[7] * c1) + rb[8] * c2) <= 0.0
-        checks[2] = box
-        checks[3] = y[0, i] > end_x or y[0, i] < begin_x
-        checks[4] = peak[i] > limit
+            hit_track = -(((y[15, i] + rb[6] * c0) + rb[7] * c1) + rb[8] * c2) <= 0.0
+        off_track = y[0, i] > end_x or y[0, i] < begin_x
+        over_limit = peak[i] > limit
+        crashed = tipped = False
         if v1 != 0.0:
             if captured and not np.isnan(td_t[i]):  # the slide and tilt since touchdown
                 rs = kernel._mat(y[3, i], y[4, i], y[5, i], y[6, i])
@@ -972,19 +975,20 @@ def _settle_kernel(y, P, raw, force, v_before, phase, latched, miss_t, box_t, td
                 slide[i] = max(slide[i], np.hypot(com[0] - slide0[0, i], com[1] - slide0[1, i]))
                 cz = (rs[2] * rb[2] + rs[5] * rb[5]) + rs[8] * rb[8]
                 max_tilt[i] = max(max_tilt[i], np.arccos(min(max(cz, -1.0), 1.0)))
-            checks[5] = not np.isnan(crash_t[i])
-            checks[6] = max_tilt[i] > upright
-        fail = -1
-        for code in range(7):
-            if checks[code]:
+            crashed = not np.isnan(crash_t[i])
+            tipped = max_tilt[i] > upright
+        fail = -1  # the failure that comes first in FAILURES, of those that hold
+        for holds, code in ((missed, _MISSED), (hit_track, _HIT_TRACK), (box, _BOX),
+                            (off_track, _TRACK_END), (over_limit, _LIMIT), (crashed, _CRASHED),
+                            (tipped, _TIPPED)):
+            if holds and (fail < 0 or code < fail):
                 fail = code
-                break
         new_fail = fail >= 0 and failure[i] < 0
         if new_fail:
             failure[i] = fail
         is_box = fail == _BOX
         runs_on = (box and captured and is_box and before_capture != 0.0) or fail == _TIPPED
-        ends = (fail >= 0 and not runs_on) or checks[_TRACK_END]
+        ends = (fail >= 0 and not runs_on) or off_track
         stopped = captured and abs(y[7, i]) < speed_ok and abs(y[20, i] - y[7, i]) < speed_ok
         if v1 != 0.0:
             stopped = stopped and latched[i]

@@ -28,7 +28,7 @@ import numpy as np
 
 from envs import rng as R
 from envs.physics.kernel import AVAILABLE as COMPILED
-from envs.physics.kernel import jit
+from envs.physics.kernel import jit, per_copy
 from envs.rng import Streams
 
 FT = 0.3048
@@ -86,8 +86,9 @@ class DrydenBatch:
         """Current gust velocity ``(3, N)`` in the track frame (z down)."""
         if COMPILED:
             out = np.empty((3, self.n))
-            _gust(_row(height_m, self.n), _row(airspeed_mps, self.n), self.w20, self.u, self.x,
-                  out)
+            row = (self.n,)
+            _gust(per_copy(height_m, row), per_copy(airspeed_mps, row), self.w20, self.u,
+                  self.x, out)
             return out
         l_u, l_w, s_u, s_w = dryden_parameters(height_m, self.w20)
         v = np.maximum(np.asarray(airspeed_mps, dtype=float), 1.0)
@@ -103,7 +104,8 @@ class DrydenBatch:
         """Advance every copy by ``dt`` (exact discretisation, fresh noise per copy)."""
         if COMPILED:  # the same arithmetic in one loop (and the same draws)
             st = self.streams
-            _step(float(dt), _row(height_m, self.n), _row(airspeed_mps, self.n), self.w20,
+            row = (self.n,)
+            _step(float(dt), per_copy(height_m, row), per_copy(airspeed_mps, row), self.w20,
                   self.u, self.x, st.keys, st.counters)
             return
         l_u, l_w, s_u, s_w = dryden_parameters(height_m, self.w20)
@@ -127,13 +129,6 @@ class DrydenBatch:
             l22 = np.sqrt(np.maximum(q22 - l21 * l21, 0.0))
             self.x[c, 0] = new1 + l11 * z[1 + 2 * c]
             self.x[c, 1] = new2 + l21 * z[1 + 2 * c] + l22 * z[2 + 2 * c]
-
-
-def _row(a: Any, n: int) -> np.ndarray:
-    if isinstance(a, np.ndarray) and a.shape == (n,) and a.dtype == np.float64 and \
-            a.flags.c_contiguous:
-        return a
-    return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float), (n,)))
 
 
 @jit

@@ -163,6 +163,21 @@ def pack(model: Any) -> np.ndarray:
     return out
 
 
+def per_copy(a: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """``a`` as a writeable C-contiguous float64 array of ``shape`` (what the kernels take).
+
+    Scalars and ``(3,)`` vectors broadcast; an array that already is one is returned as it
+    is, so every call meets one machine-code signature.
+    """
+    if isinstance(a, np.ndarray) and a.shape == shape and a.dtype == np.float64 and \
+            a.flags.c_contiguous and a.flags.writeable:
+        return a
+    arr = np.asarray(a, dtype=float)
+    if len(shape) == 2 and arr.ndim:
+        arr = arr.reshape(shape[0], -1)
+    return np.array(np.broadcast_to(arr, shape), dtype=np.float64, order="C")
+
+
 def points(rel: tuple[np.ndarray, ...]) -> np.ndarray:
     """Body points ``(k, 3)`` from the model's ``(k, 1)``-per-axis form."""
     return np.ascontiguousarray(np.concatenate([np.asarray(c, dtype=float) for c in rel], axis=1))

@@ -195,7 +195,7 @@ class UavFlight:
         self.hit = np.zeros(n, dtype=bool)
         self.t_hit = np.full(n, np.nan)
         self.crashed = np.zeros(n, dtype=bool)
-        self.plane = np.ascontiguousarray(np.broadcast_to(np.asarray(plane, dtype=float), (n,)))
+        self.plane = kernel.per_copy(plane, (n,))
         self.packed = kernel.pack(model)
         self.skid = kernel.points(model.skid_rel)
         self.tips = kernel.points(model.tip_rel)
@@ -221,14 +221,12 @@ class UavFlight:
     def fly(self, wind: Any, steps: int, *, stop_below: bool = False, x_max: Any = np.inf,
             ground: bool = False, t_max: float = np.inf) -> np.ndarray:
         """Fly the live copies ``steps`` steps in the wind ``(3, N)``; the copies that hit."""
-        w = np.zeros((3, self.n)) if wind is None else np.ascontiguousarray(
-            np.broadcast_to(np.asarray(wind, dtype=float).reshape(3, -1), (3, self.n)),
-            dtype=float)
+        w = np.zeros((3, self.n)) if wind is None else kernel.per_copy(wind, (3, self.n))
         hit0 = self.hit.copy()
-        xm = np.ascontiguousarray(np.broadcast_to(np.asarray(x_max, dtype=float), (self.n,)))
+        xm = kernel.per_copy(x_max, (self.n,))
         fly = kernel.fly_parallel if self.n >= kernel.PARALLEL_FROM else kernel.fly
         fly(self.uav, self.t, self.live, self.packed, self.skid, self.tips, self.skids,
-                   self.plane, self.dt, int(steps), np.array(w), self.diag_b, self.mode,
+                   self.plane, self.dt, int(steps), w, self.diag_b, self.mode,
                    self.act, self.law[0], self.law[1], self.h_prev, self.hit, self.t_hit,
                    self.before, self.scratch, bool(stop_below), xm, bool(ground),
                    self.crashed, float(t_max))

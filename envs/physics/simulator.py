@@ -352,9 +352,9 @@ class LauncherSim:
         """
         n = self.n
         # contiguous copies: NumPy's loops over broadcast (stride-0) views are slow
-        u = Inputs(_per_copy(motor_force_N, (n,)),
-                   None if wind_f is None else _per_copy(wind_f, (3, n)),
-                   None if uav_force_f is None else _per_copy(uav_force_f, (3, n)))
+        u = Inputs(kernel.per_copy(motor_force_N, (n,)),
+                   None if wind_f is None else kernel.per_copy(wind_f, (3, n)),
+                   None if uav_force_f is None else kernel.per_copy(uav_force_f, (3, n)))
         held = None
         if controls is not None and not hasattr(controls, "command"):
             held = np.asarray(controls, dtype=float)
@@ -425,9 +425,9 @@ class LauncherSim:
         modes, ev = self.modes, self.events
         ev1 = tuple(getattr(ev, name) for name in kernel.EVENTS_1D)
         ev3 = tuple(getattr(ev, name) for name in kernel.EVENTS_3D)
-        wind = zeros if u.wind_f is None else _plain(u.wind_f)
-        extra = zeros if u.uav_force_f is None else _plain(u.uav_force_f)
-        motor = _plain(u.motor_force_N)
+        wind = zeros if u.wind_f is None else u.wind_f
+        extra = zeros if u.uav_force_f is None else u.uav_force_f
+        motor = u.motor_force_N
 
         def run(nsub: int, mode: int, ctrl: np.ndarray, finish: bool,
                 law: tuple[np.ndarray, np.ndarray] = (zeros, zeros)) -> int:
@@ -437,8 +437,8 @@ class LauncherSim:
                 modes.cool_y_sums, modes.latched, modes.latch_anchor_s, modes.latch_q0,
                 self.seated_s, self.actuators.position, self.uav_x0, ev1, ev3, packed, skid,
                 tips, bool(modes.platform), bool(self._ground), diag, float(self.dt), int(nsub),
-                motor, wind, extra, mode, _plain(ctrl), bool(finish), work, flags, law[0],
-                law[1], self.frozen)
+                motor, wind, extra, mode, kernel.per_copy(ctrl, (3, self.n)), bool(finish),
+                work, flags, law[0], law[1], self.frozen)
             return int(np.bitwise_or.reduce(flags)) if self.n > 1 else int(flags[0])
 
         status = 0
@@ -644,24 +644,6 @@ class LauncherSim:
             mag = np.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
             np.maximum(ev.peak_reaction_force_N, mag, out=ev.peak_reaction_force_N)
             np.maximum(ev.step_peak_reaction_force_N, mag, out=ev.step_peak_reaction_force_N)
-
-
-def _per_copy(a: Any, shape: tuple[int, ...]) -> np.ndarray:
-    """An input as a contiguous float64 array of ``shape`` (scalars and (3,) broadcast)."""
-    if isinstance(a, np.ndarray) and a.shape == shape and a.dtype == np.float64 and \
-            a.flags.c_contiguous:
-        return a
-    arr = np.asarray(a, dtype=float)
-    if len(shape) == 2:
-        arr = arr.reshape(3, -1)
-    return np.ascontiguousarray(np.broadcast_to(arr, shape))
-
-
-def _plain(a: np.ndarray) -> np.ndarray:
-    """A writeable C-contiguous float64 array (one machine-code signature of the kernel)."""
-    if a.dtype == np.float64 and a.flags.c_contiguous and a.flags.writeable:
-        return a
-    return np.array(a, dtype=np.float64, order="C")
 
 
 def _crossing(g0: np.ndarray, g1: np.ndarray) -> np.ndarray:
