@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from envs.plain import python_scalar
+from envs.plain import info_scalar, python_scalar
 from envs.recording import SUFFIX, save_trajectory
 from envs.registry import LANDING_V0, LANDING_V1, TAKEOFF_V0
 
@@ -118,7 +118,7 @@ def run_landing(spec: Any, suite: str, episodes: int, seed: int,
         for j in range(n):
             traj = rec.episode(j).head(ends[j] + 1)
             traj.meta["label"] = f"{name} on {metrics['scenario'][j]}, seed {seed + j}"
-            traj.meta["metrics"] = {k: python_scalar(metrics[k][j]) for k in metrics}
+            traj.meta["metrics"] = {k: info_scalar(metrics[k][j]) for k in metrics}
             save_trajectory(record / f"{slug(metrics['scenario'][j])}_{seed + j}"
                             f"{SUFFIX}", traj)
     rows = []
@@ -165,7 +165,7 @@ def run_takeoff(spec: Any, suite: str, episodes: int, seed: int,
         for j in range(n):
             traj = rec.episode(j)
             traj.meta["label"] = f"{name} on {m['scenario'][j]}, seed {seed + j}"
-            traj.meta["metrics"] = {k: python_scalar(m[k][j]) for k in m}
+            traj.meta["metrics"] = {k: info_scalar(m[k][j]) for k in m}
             save_trajectory(record / f"{slug(m['scenario'][j])}_{seed + j}{SUFFIX}", traj)
     rows = []
     for j in range(n):
