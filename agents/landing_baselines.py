@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from envs.landing import LandingConfig, decode, speed_action
+from envs.physics.stateful import Stateful
 
 
 def _speed_loop_lag(config: LandingConfig) -> float:
@@ -44,8 +45,14 @@ def _speed_loop_lag(config: LandingConfig) -> float:
     return m / max(config.control.kp_Nspm, 1e-6)
 
 
-class LandingController:
-    """Shared machinery: per-copy clock and capture memory, speed-command output."""
+class LandingController(Stateful):
+    """Shared machinery: per-copy clock and capture memory, speed-command output.
+
+    Its per-copy memory is declared ``STATE`` (``envs.physics.stateful``): a residual
+    policy's checkpoint keeps its base's.
+    """
+
+    STATE: tuple[str, ...] = ("t", "t_capture", "v_capture", "action_lo", "action_hi")
 
     name = "controller"
     needs: tuple[str, ...] = ()  #: privileged inputs: "calm" (reset info), "task" (oracle)
@@ -141,6 +148,7 @@ class Uncontrolled(LandingController):
     """
 
     name = "uncontrolled"
+    STATE = (*LandingController.STATE, "target")
     needs = ("calm",)
     start_beneath = True
 
@@ -189,6 +197,7 @@ class Intercept(LandingController):
     """
 
     name = "intercept"
+    STATE = (*LandingController.STATE, "est", "v_uav", "az", "ax", "age", "since", "last")
 
     def __init__(self, config: LandingConfig, num_envs: int, smoothing: float = 0.6,
                  t_min_s: float = 0.12, accel_max: float = 80.0, brake_decel: float = 40.0,
@@ -337,6 +346,7 @@ class Oracle(Intercept):
     """
 
     name = "oracle"
+    STATE = (*Intercept.STATE, "t_td")
     needs = ("task",)
 
     def __init__(self, config: LandingConfig, num_envs: int, **kw: Any):

@@ -47,24 +47,6 @@ def base_envelope(base: Any, envelope: bool) -> tuple[Any, Any]:
     return base.action_lo, base.action_hi
 
 
-def controller_state(ctrl: Any) -> dict[str, np.ndarray]:
-    """Every array of a controller's per-copy memory (for checkpoints)."""
-    return {k: v.copy() for k, v in vars(ctrl).items() if isinstance(v, np.ndarray)}
-
-
-def load_controller_state(ctrl: Any, arrays: dict[str, np.ndarray]) -> None:
-    """Restore what :func:`controller_state` saved."""
-    mine = controller_state(ctrl)
-    if set(mine) != set(arrays):
-        raise ValueError(f"controller state keys {sorted(arrays)} do not match the "
-                         f"controller's {sorted(mine)}")
-    for k, v in arrays.items():
-        if v.shape != mine[k].shape:
-            raise ValueError(f"controller state {k!r} has shape {v.shape}, expected "
-                             f"{mine[k].shape}")
-        setattr(ctrl, k, np.array(v, dtype=mine[k].dtype))
-
-
 def _sb3_wrapper() -> type:
     from stable_baselines3.common.vec_env import VecEnvWrapper
 
@@ -97,16 +79,18 @@ def _sb3_wrapper() -> type:
             self.base_action, _ = self.base.predict(obs, episode_start=done)
             return obs, rew, done, infos
 
-        def get_state(self) -> dict[str, np.ndarray]:
-            out = {f"{STATE_PREFIX}{k}": v for k, v in controller_state(self.base).items()}
+        def state_dict(self) -> dict[str, np.ndarray]:
+            """The base controller's declared state and its last action (checkpoints)."""
+            out = {f"{STATE_PREFIX}{k}": v for k, v in self.base.state_dict().items()}
             out[f"{STATE_PREFIX}base_action"] = np.array(self.base_action)
             return out
 
-        def set_state(self, arrays: dict[str, np.ndarray]) -> None:
+        def load_state_dict(self, arrays: dict[str, np.ndarray]) -> None:
+            """Restore :meth:`state_dict` (a checkpoint's arrays, other keys ignored)."""
             mine = {k[len(STATE_PREFIX):]: v for k, v in arrays.items()
                     if k.startswith(STATE_PREFIX)}
             self.base_action = np.array(mine.pop("base_action"), dtype=np.float32)
-            load_controller_state(self.base, mine)
+            self.base.load_state_dict(mine)
 
     return ResidualVecEnv
 

@@ -48,6 +48,7 @@ from envs.physics import kernel
 from envs.physics.actuators import AILERON, ELEVATOR, THRUST, KernelController
 from envs.physics.frames import quat_to_matrix
 from envs.physics.model import PhysicsModel
+from envs.physics.stateful import Stateful
 
 
 @dataclass(frozen=True)
@@ -127,7 +128,7 @@ def check_settings(settings: dict[str, np.ndarray]) -> None:
                               f"[{lo}, {hi}]")
 
 
-class Autopilot(KernelController):
+class Autopilot(KernelController, Stateful):
     """The landing autopilot of N copies (a :class:`~envs.physics.actuators.Controller`).
 
     ``plane_alt_m``: height of the platform plane above the rails (the landing surface);
@@ -138,6 +139,12 @@ class Autopilot(KernelController):
     integrators and the two error records (:data:`~envs.physics.kernel.AUTOPILOT_MEMORY`),
     shared with the compiled path, which runs the same law inside the physics step.
     """
+
+    #: checkpointed (``envs.physics.stateful``): the approach and settings of the last
+    #: reset, the loops' memory
+    STATE = ("active", "thrust0", "k", "aim_x", "glide", "airspeed", "sink", "theta0", "de0",
+             "thrust_trim", "tau", "h0", "memory")
+    TRANSIENT = ("_rows",)
 
     def __init__(self, n: int, plane_alt_m: Any, contact_rel: tuple[float, float, float],
                  mass_kg: Any, g: float, thrust0: Any = 0.0):
@@ -180,24 +187,8 @@ class Autopilot(KernelController):
         """Largest airspeed error inside the error window [m/s]."""
         return self.memory[4]
 
-    def get_state(self) -> dict[str, np.ndarray]:
-        """Every per-copy array of the autopilot (set-up, gains, memory), by name."""
-        out = {key: v.copy() for key, v in vars(self).items() if isinstance(v, np.ndarray)}
-        out.update({f"k.{name}": v.copy() for name, v in self.k.items()})
-        return out
-
-    def set_state(self, state: dict[str, np.ndarray]) -> None:
-        """Restore :meth:`get_state` (an autopilot of the same size)."""
-        own = self.get_state()
-        if set(state) != set(own):
-            raise ValueError(f"autopilot state with keys {sorted(set(state) ^ set(own))} "
-                             "missing or extra is not allowed")
-        for key, value in state.items():
-            if np.shape(value) != own[key].shape:
-                raise ValueError(f"autopilot state {key} of shape {np.shape(value)} is not "
-                                 f"allowed: the autopilot has {own[key].shape}")
-            target = self.k[key[2:]] if key.startswith("k.") else getattr(self, key)
-            target[...] = value
+    def restored(self) -> None:
+        """The kernel's rows are rebuilt from a restored state."""
         self._rows = None
 
     def kernel_law(self) -> tuple[np.ndarray, np.ndarray]:

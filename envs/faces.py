@@ -1,14 +1,7 @@
 """Gymnasium faces of one batched task: a single ``Env`` and a native ``VectorEnv``.
 
-A *task* (``envs.landing.LandingTask``, ``envs.takeoff.TakeoffTask``) steps N copies as
-arrays and knows nothing of Gymnasium's API. It provides
-
-- ``num_envs``, ``single_observation_space``, ``single_action_space``;
-- ``reset(idx, seeds, options) -> obs[idx]`` (``seeds`` a list of ints or ``None``: a
-  copy without a seed continues its own stream from its previous episode);
-- ``step(actions) -> (obs, reward, terminated, truncated, info)`` for all copies, no
-  autoreset, ``info`` a dict of per-copy arrays;
-- ``episode_metrics(idx) -> dict of arrays`` (tasks.md section 5) of copies that ended.
+A *task* (:class:`envs.task.Task`: ``envs.landing.LandingTask``, ``envs.takeoff.TakeoffTask``)
+steps N copies as arrays and knows nothing of Gymnasium's API; its contract is in code there.
 
 :class:`SingleEnv` is a batch of one; :class:`BatchVectorEnv` resets finished copies in the
 same step (``AutoresetMode.SAME_STEP``): the returned observation of a finished copy is the
@@ -26,6 +19,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from envs.plain import info_scalar
+from envs.task import RENDER_MODES, Task
 
 
 def vector_seeds(seed: int | list[int | None] | None, n: int) -> list[int | None] | None:
@@ -57,22 +51,12 @@ def check_actions(actions: Any, shape: tuple[int, ...], low: np.ndarray, high: n
     return np.clip(a, low, high)
 
 
-RENDER_MODES = ("rgb_array",)
-
-
-def check_render_mode(render_mode: str | None) -> None:
-    """Raise unless ``render_mode`` is ``None`` or one of :data:`RENDER_MODES`."""
-    if render_mode is not None and render_mode not in RENDER_MODES:
-        raise ValueError(f"render_mode = {render_mode!r} is not allowed: use None or one of "
-                         f"{list(RENDER_MODES)}")
-
-
 class SingleEnv(gym.Env):
     """One copy of a batched task behind the ``gymnasium.Env`` API."""
 
     metadata: dict[str, Any] = {"render_modes": list(RENDER_MODES), "render_fps": 50}
 
-    def __init__(self, task: Any):
+    def __init__(self, task: Task):
         self.task = task
         self.render_mode = task.render_mode
         self.observation_space = task.single_observation_space
@@ -87,7 +71,7 @@ class SingleEnv(gym.Env):
         obs = self.task.reset(np.array([0]), None if seed is None else [seed],
                               _single_options(options))
         self._needs_reset = False
-        info = self.task.reset_info(np.array([0])) if hasattr(self.task, "reset_info") else {}
+        info = self.task.reset_info(np.array([0]))
         return obs[0], {k: info_scalar(v[0]) for k, v in info.items()}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -124,7 +108,7 @@ class BatchVectorEnv(VectorEnv):
     metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.SAME_STEP,
                                 "render_modes": list(RENDER_MODES)}
 
-    def __init__(self, task: Any):
+    def __init__(self, task: Task):
         self.task = task
         self.render_mode = task.render_mode
         self.num_envs = task.num_envs
@@ -143,7 +127,7 @@ class BatchVectorEnv(VectorEnv):
             base = int(np.random.SeedSequence().generate_state(1, np.uint32)[0])
             seeds = [base + i for i in range(n)]
         obs = self.task.reset(np.arange(n), seeds, options)
-        info = self.task.reset_info(np.arange(n)) if hasattr(self.task, "reset_info") else {}
+        info = self.task.reset_info(np.arange(n))
         return obs, info
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,

@@ -39,15 +39,15 @@ from envs.config import (
     read_yaml,
     reset_option,
 )
-from envs.faces import RENDER_MODES, BatchVectorEnv, SingleEnv, check_actions, check_render_mode
+from envs.faces import BatchVectorEnv, SingleEnv, check_actions
 from envs.physics import LauncherSim, Phase, kernel, load_params, rest_state, uav_flight_state
 from envs.physics import quantities as qty
 from envs.physics.frames import quat_to_matrix
 from envs.physics.kernel import CAPTURED, jit
 from envs.physics.prediction import UavFlight
-from envs.recording import TrajectoryRecorder, frame_sample, reaction_force_f
 from envs.scenarios import ScenarioSet, Track, resolve
 from envs.scene import scene_description
+from envs.task import RENDER_MODES, Task
 from envs.wind import DrydenBatch
 
 OBS_NAMES = ("rel_x_m", "rel_y_m", "rel_z_m", "rel_vx_mps", "rel_vy_mps", "rel_vz_mps",
@@ -168,16 +168,21 @@ class LandingConfig:
     autopilot: AutopilotConfig = field(default_factory=AutopilotConfig)
 
 
-class LandingTask:
+class LandingTask(Task):
     """N landing episodes stepped as arrays (the shared implementation of every face)."""
+
+    STATE = (*Task.STATE, "scenario_idx", "integral", "steps", "delay", "noisy", "_obs_hist",
+             "_hist_pos", "ret", "task_ret", "max_cart_pitch", "max_track", "energy",
+             "prev_peak", "failure", "succeeded", "caught", "phi", "last_force", "slide0",
+             "slide", "max_tilt", "_uav0", "_dryden_init", "_wind")
+    PARTS = (*Task.PARTS, "dryden", "noise", "autopilot", "telemetry")
+    TRANSIENT = (*Task.TRANSIENT, "last_reward_terms")
 
     def __init__(self, num_envs: int = 1, scenario: str = "default",
                  config: str | Path | dict[str, Any] | None = None,
                  action_mode: str | None = None, render_mode: str | None = None,
                  version: Literal["v0", "v1"] = "v0"):
-        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer) or \
-                num_envs < 1:
-            raise ValueError(f"num_envs = {num_envs!r} is not allowed: must be an int >= 1")
+        super().__init__(num_envs, render_mode)
         if version not in CONFIG_NAMES:
             raise ValueError(f"version = {version!r} is not allowed: choose {list(CONFIG_NAMES)}")
         if action_mode is not None:
@@ -186,12 +191,10 @@ class LandingTask:
         if cfg.world != version:
             raise ConfigError(f"world = {cfg.world!r} is not allowed in a {ENV_IDS[version]} "
                               f"config: this task is world {version!r}")
-        check_render_mode(render_mode)
         self.cfg = cfg
         self.version = version
         self.env_id = ENV_IDS[version]
-        self.num_envs = n = int(num_envs)
-        self.render_mode = render_mode
+        n = self.num_envs
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
             params = load_params(cfg.physics, {"numerics.dt_s": cfg.physics_dt_s,
@@ -223,8 +226,7 @@ class LandingTask:
         self.substeps = params.substeps
         self.dryden = DrydenBatch(n)
         self.noise = rngs.Streams(n)
-        self.keys = np.zeros(n, dtype=np.uint64)
-        self._keys_set = np.zeros(n, dtype=bool)
+        self._wind = np.zeros((3, n))  # the wind of the last step (steady + gust) [m/s]
         self.scenario_idx = np.zeros(n, dtype=int)
         self.integral = np.zeros(n)
         self.steps = np.zeros(n, dtype=int)
@@ -275,8 +277,6 @@ class LandingTask:
                                                    np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.metadata = {"render_modes": list(RENDER_MODES), "render_fps": round(1.0 / self.dt)}
-        self.recorder: TrajectoryRecorder | None = None
-        self._renderer: Any = None
 
     def scene(self) -> dict[str, Any]:
         """The drawable geometry of this task (``envs.scene``)."""
@@ -285,34 +285,15 @@ class LandingTask:
                                                             tr.end_x - tr.end_margin_m),
                                  start_x_m=tr.begin_x)
 
-    def render_frame(self, i: int = 0) -> np.ndarray:
-        """An RGB frame ``(400, 640, 3)`` of copy ``i`` now (``render_mode="rgb_array"``)."""
-        from envs.render import FrameRenderer
+    def action_names(self) -> tuple[str, ...]:
+        """The recorded action: the motor force or the speed command, as the agent chose."""
+        return ("motor_force" if self.cfg.control.action_mode == "force" else "speed_command",)
 
-        if self._renderer is None:
-            self._renderer = FrameRenderer(self.scene())
-        sample = frame_sample(self.sim, i, reaction_force_f(self.sim))
-        sample["t"] = float(self.steps[i] * self.dt)
-        return self._renderer.render(sample)
-
-    def record(self, meta: dict[str, Any] | None = None, keep: bool = True
-               ) -> TrajectoryRecorder:
-        """Record every copy's episodes from the next reset on (``docs/replay.md``).
-
-        One sample per control step; returns the recorder (``recorder.finished`` holds the
-        completed episodes when ``keep``, ``recorder.episode(i)`` copy i's current one).
-        """
-        name = "motor_force" if self.cfg.control.action_mode == "force" else "speed_command"
-        self.recorder = TrajectoryRecorder(self.sim, (name,), {
-            "source": "environment", "env_id": self.env_id, "scene": self.scene(),
-            **(meta or {})}, keep=keep)
-        return self.recorder
+    def frame_time(self, i: int) -> float:
+        """Copy ``i``'s time in its episode [s]."""
+        return float(self.steps[i] * self.dt)
 
     # ---- resets ---------------------------------------------------------------------------
-    def keys_unset(self, idx: Any) -> bool:
-        """Whether any of these copies never received a seed."""
-        return bool(np.any(~self._keys_set[idx]))
-
     def reset(self, idx: np.ndarray, seeds: list[int | None] | None,
               options: dict[str, Any] | None) -> np.ndarray:
         """Start new episodes in copies ``idx``; returns their first observations."""
@@ -625,22 +606,16 @@ class LandingTask:
         """
         sim = self.sim
         if idx is None and sim.backend == "compiled":  # the same arithmetic, one loop
-            wind = getattr(self, "_wind", None)
             out = np.empty((len(UAV_SAMPLE), sim.n))
-            kernel.uav_sample(sim.state, sim.kernel_rows(), np.zeros((3, sim.n)) if wind is None
-                              else np.ascontiguousarray(wind, dtype=float), out)
+            kernel.uav_sample(sim.state, sim.kernel_rows(),
+                              np.ascontiguousarray(self._wind, dtype=float), out)
             return out
         y = sim.state if idx is None else sim.state[:, idx]
         model = sim.model if idx is None else sim.model.take(idx)
         r_b = qty.uav_matrix(y)
         c = model.contact_rel
-        wind = None
-        if idx is None and hasattr(self, "_wind"):
-            wind = self._wind
-        elif idx is not None:
-            pick = self.scenario_idx[idx]
-            wind = self.scenarios.wind_mps[:, pick]
-        va = [y[20 + i] - (0.0 if wind is None else wind[i]) for i in range(3)]
+        wind = self._wind if idx is None else self.scenarios.wind_mps[:, self.scenario_idx[idx]]
+        va = [y[20 + i] - wind[i] for i in range(3)]
         u_b = r_b[0] * va[0] + r_b[3] * va[1] + r_b[6] * va[2]
         w_b = r_b[2] * va[0] + r_b[5] * va[1] + r_b[8] * va[2]
         out = np.empty((len(UAV_SAMPLE), y.shape[1]))

@@ -16,6 +16,7 @@ import numpy as np
 
 from envs.physics.kernel import AVAILABLE as COMPILED
 from envs.physics.kernel import jit
+from envs.physics.stateful import Stateful
 
 GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -113,8 +114,10 @@ def draws_used(k: int, kind: str = "normal") -> int:
     return 2 * ((k + 1) // 2) if kind == "normal" else k
 
 
-class Streams:
+class Streams(Stateful):
     """Keys and counters of N copies; ``normal(k)``/``uniform(k)`` advance the counters."""
+
+    STATE = ("keys", "counters")
 
     def __init__(self, n: int):
         self.keys = np.zeros(n, dtype=np.uint64)

@@ -23,12 +23,13 @@ from stable_baselines3.common.vec_env import VecEnv
 
 from envs.faces import vector_seeds
 from envs.plain import info_scalar
+from envs.task import Task
 
 
 class BatchSB3VecEnv(VecEnv):
-    """A batched task (``envs.landing.LandingTask``, ...) as an SB3 ``VecEnv``."""
+    """A batched task (:class:`envs.task.Task`) as an SB3 ``VecEnv``."""
 
-    def __init__(self, task: Any):
+    def __init__(self, task: Task):
         self.task = task
         self.render_mode = task.render_mode
         super().__init__(task.num_envs, task.single_observation_space, task.single_action_space)

@@ -24,11 +24,11 @@ from envs.config import (
     load_config,
     reset_option,
 )
-from envs.faces import RENDER_MODES, BatchVectorEnv, SingleEnv, check_actions, check_render_mode
+from envs.faces import BatchVectorEnv, SingleEnv, check_actions
 from envs.physics import LauncherSim, Phase, load_params, rest_state
 from envs.physics import quantities as qty
-from envs.recording import TrajectoryRecorder, frame_sample, reaction_force_f
 from envs.scene import scene_description
+from envs.task import RENDER_MODES, Task
 
 CONTEXT_NAMES = ("uav_mass_kg", "wind_along_mps", "track_length_m", "motor_force_limit_N")
 CTX_OFFSET = np.array([1.5, 0.0, 60.0, 100.0])
@@ -87,19 +87,19 @@ class TakeoffConfig:
     reward: TakeoffReward = field(default_factory=TakeoffReward)
 
 
-class TakeoffTask:
+class TakeoffTask(Task):
     """N take-off decisions simulated as one batch."""
+
+    STATE = (*Task.STATE, "context", "context_idx")
+    TRANSIENT = (*Task.TRANSIENT, "last")  # the last step's results, for its metrics
 
     def __init__(self, num_envs: int = 1, scenario: str = "default",
                  config: str | Path | dict[str, Any] | None = None,
                  render_mode: str | None = None):
-        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer) or \
-                num_envs < 1:
-            raise ValueError(f"num_envs = {num_envs!r} is not allowed: must be an int >= 1")
-        check_render_mode(render_mode)
+        super().__init__(num_envs, render_mode)
         self.cfg = cfg = load_config(TakeoffConfig, "takeoff", config)
-        self.render_mode = render_mode
-        self.num_envs = n = int(num_envs)
+        self.env_id = registry.TAKEOFF_V0
+        n = self.num_envs
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
             self.params = load_params(cfg.physics, {
@@ -109,16 +109,12 @@ class TakeoffTask:
         self.contexts = self._contexts(scenario)
         self.scenario = scenario
         self.sim = LauncherSim(self.params, n)
-        self.keys = np.zeros(n, dtype=np.uint64)
-        self._keys_set = np.zeros(n, dtype=bool)
         self.context = np.zeros((n, len(CONTEXT_NAMES)))
         self.context_idx = np.full(n, -1)
         self.last: dict[str, np.ndarray] = {}
         self.single_observation_space = spaces.Box(-10.0, 10.0, (len(CONTEXT_NAMES),), np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, (len(ACTION_NAMES),), np.float32)
         self.metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}
-        self.recorder: TrajectoryRecorder | None = None
-        self._renderer: Any = None
 
     def scene(self) -> dict[str, Any]:
         """The drawable geometry of this task (``envs.scene``): the longest track drawn."""
@@ -127,31 +123,13 @@ class TakeoffTask:
                      None else 0.0)
         return scene_description(self.params, length, (0.0, length))
 
-    def render_frame(self, i: int = 0) -> np.ndarray:
-        """An RGB frame of copy ``i`` now.
+    def action_names(self) -> tuple[str, ...]:
+        """The chosen settings in physical units (one sample per control period)."""
+        return ACTION_NAMES
 
-        At rest after reset, the end of the take-off after the step (record the step for
-        every instant of it: :meth:`record`).
-        """
-        from envs.render import FrameRenderer
-
-        if self._renderer is None:
-            self._renderer = FrameRenderer(self.scene())
-        sample = frame_sample(self.sim, i, reaction_force_f(self.sim))
-        sample["t"] = float(self.sim.t[i])
-        return self._renderer.render(sample)
-
-    def record(self, meta: dict[str, Any] | None = None, keep: bool = True
-               ) -> TrajectoryRecorder:
-        """Record every take-off from the next step on (``docs/replay.md``).
-
-        One sample per control period of the simulated take-off (the one-step episode); the
-        action column holds the chosen settings in physical units (``ACTION_NAMES``).
-        """
-        self.recorder = TrajectoryRecorder(self.sim, ACTION_NAMES, {
-            "source": "environment", "env_id": registry.TAKEOFF_V0, "scene": self.scene(),
-            **(meta or {})}, keep=keep)
-        return self.recorder
+    def frame_time(self, i: int) -> float:
+        """The simulated time: 0 after reset, the take-off's end after the step."""
+        return float(self.sim.t[i])
 
     def _contexts(self, scenario: str) -> np.ndarray | None:
         """Fixed contexts of a named set, or ``None`` for draws from the ranges."""
@@ -173,10 +151,6 @@ class TakeoffTask:
                              for c in CONTEXT_NAMES], axis=1)
         raise ConfigError(f"scenario = {scenario!r} is not allowed for Takeoff-v0: choose "
                           "'default', 'paper' or 'random:SEED:N'")
-
-    def keys_unset(self, idx: Any) -> bool:
-        """Whether any of these copies never received a seed."""
-        return bool(np.any(~self._keys_set[idx]))
 
     def reset(self, idx: np.ndarray, seeds: list[int | None] | None,
               options: dict[str, Any] | None) -> np.ndarray:

@@ -64,6 +64,7 @@ from typing import Any
 import numpy as np
 
 from envs import rng as R
+from envs.physics.stateful import Stateful
 
 TOL_S = 1e-9  # slack on every time comparison [s]
 _NOISE_SALT, _DROP_SALT = 1, 2
@@ -101,7 +102,7 @@ def _check_range(name: str, arr: np.ndarray, bad: np.ndarray, allowed: str) -> N
                          f"must be {allowed}")
 
 
-class Telemetry:
+class Telemetry(Stateful):
     """The link of N copies, each sending ``m`` quantities; see the module docstring.
 
     ``dt``: control period [s]; ``max_latency_s``: the largest latency allowed at reset
@@ -109,6 +110,10 @@ class Telemetry:
     ``min_rate_hz``: the smallest rate allowed at reset (the largest is ``1/dt``).
     Every copy must be reset before the first :meth:`step`.
     """
+
+    STATE = ("rate_hz", "latency_s", "delay_steps", "dropout", "noise_std", "started", "steps",
+             "held", "held_step", "buf_value", "buf_taken", "buf_arrive", "n_kept", "n_taken",
+             "n_lost", "noise_keys", "noise_counters", "drop_keys", "drop_counters")
 
     def __init__(self, n: int, m: int, dt: float, max_latency_s: float = 0.5,
                  min_rate_hz: float = 1.0):

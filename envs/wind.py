@@ -29,6 +29,7 @@ import numpy as np
 from envs import rng as R
 from envs.physics.kernel import AVAILABLE as COMPILED
 from envs.physics.kernel import jit, per_copy
+from envs.physics.stateful import Stateful
 from envs.rng import Streams
 
 FT = 0.3048
@@ -47,11 +48,14 @@ def dryden_parameters(height_m: Any, w20_mps: Any) -> tuple[Any, Any, Any, Any]:
     return l_u, l_w, s_u, s_w
 
 
-class DrydenBatch:
+class DrydenBatch(Stateful):
     """Turbulence states of N copies, advanced together by ``step``.
 
     ``w20_mps``: per-copy wind speed at 20 ft (0 switches a copy's turbulence off).
     """
+
+    STATE = ("w20", "u", "x")
+    PARTS = ("streams",)
 
     def __init__(self, n: int):
         self.n = n

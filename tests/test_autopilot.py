@@ -373,32 +373,3 @@ def test_evaluate_cli_on_landing_v1(tmp_path):
         assert entry[key]["max"] is not None, key
     assert entry["touchdown_sink_rate_mps"]["max"] < 0.5
 
-
-def test_the_autopilot_declares_all_the_state_a_command_changes():
-    """get_state/set_state bring back everything that flying changes (checkpoints use them)."""
-    import copy
-
-    t = LandingTask(4, "random:5:4", version="v1")
-    t.reset(np.arange(4), [0, 1, 2, 3], {"scenario_index": np.arange(4)})
-    pilot = t.autopilot
-    saved = pilot.get_state()
-    before = copy.deepcopy(vars(pilot))
-    for _ in range(50):
-        t.step(np.zeros((4, 1)))
-    after = vars(pilot)
-    assert not np.array_equal(after["memory"], before["memory"])  # flying changed the loops'
-    assert set(after) == set(before)  # and no attribute appeared that the state leaves out
-    pilot.set_state(saved)
-    for key, value in before.items():
-        if key == "_rows":
-            continue  # a cache, rebuilt from the state
-        if isinstance(value, dict):
-            for name, v in value.items():
-                np.testing.assert_array_equal(after[key][name], v, err_msg=f"{key}.{name}")
-        else:
-            np.testing.assert_array_equal(np.asarray(after[key]), np.asarray(value),
-                                          err_msg=key)
-    bad = dict(saved)
-    bad.pop("memory")
-    with pytest.raises(ValueError, match="memory"):
-        pilot.set_state(bad)

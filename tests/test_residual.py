@@ -11,8 +11,6 @@ from agents.residual import (
     ResidualPolicy,
     ResidualVecEnv,
     combine,
-    controller_state,
-    load_controller_state,
 )
 from agents.rollout import run_landing
 
@@ -92,12 +90,12 @@ def test_the_training_wrapper_adds_the_correction_to_the_base():
         ended += int(d1.sum())
     assert ended >= 1  # the base's memory was reset across an autoreset
     # checkpoint state round-trips
-    saved = wrapped.get_state()
+    saved = wrapped.state_dict()
     assert {"residual.base_action", "residual.est", "residual.t"} <= set(saved)
     venv9 = make_sb3_vec_env(LANDING, n, seed=9, scenario="default", config=SMALL)
     other = ResidualVecEnv(venv9, make_base("intercept", venv9.task, LANDING), 0.2)
-    other.set_state(saved)
-    assert all(np.array_equal(v, other.get_state()[k], equal_nan=True) for k, v in saved.items())
+    other.load_state_dict(saved)
+    assert all(np.array_equal(v, other.state_dict()[k], equal_nan=True) for k, v in saved.items())
 
 
 def test_residual_bad_input(tmp_path):
@@ -114,12 +112,12 @@ def test_residual_bad_input(tmp_path):
     venv = make_sb3_vec_env(LANDING, 2, seed=0, scenario="nominal", config=SMALL)
     with pytest.raises(ValueError, match=r"residual.scale = 0.0 is not allowed"):
         ResidualVecEnv(venv, make_base("intercept", venv.task, LANDING), 0.0)
-    with pytest.raises(ValueError, match="controller state keys"):
-        load_controller_state(make_base("intercept", task, LANDING), {"t": np.zeros(2)})
-    st = controller_state(make_base("intercept", task, LANDING))
+    with pytest.raises(ValueError, match=r"Intercept state is not allowed: missing \['action_hi'"):
+        make_base("intercept", task, LANDING).load_state_dict({"t": np.zeros(2)})
+    st = make_base("intercept", task, LANDING).state_dict()
     st["t"] = np.zeros(3)
-    with pytest.raises(ValueError, match="shape"):
-        load_controller_state(make_base("intercept", task, LANDING), st)
+    with pytest.raises(ValueError, match=r"state t of shape \(3,\) is not allowed"):
+        make_base("intercept", task, LANDING).load_state_dict(st)
     both = {"algo": "ppo", "residual": {"base": "intercept"},
             "pretrain": {"expert": "intercept"}}
     with pytest.raises(ConfigError, match="together with residual.base"):

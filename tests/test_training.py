@@ -127,12 +127,13 @@ SMALL_SAC = {
 }
 
 
-@pytest.mark.parametrize("data", [
-    pytest.param(SMALL_PPO, marks=pytest.mark.slow),
+@pytest.mark.parametrize("data", [  # PPO on Landing-v1: its telemetry link and autopilot too
+    pytest.param({**SMALL_PPO, "env": {**SMALL_PPO["env"], "id": "MagLaunch/Landing-v1"}},
+                 marks=pytest.mark.slow),
     pytest.param({**SMALL_PPO, "residual": {"base": "intercept", "scale": 0.2}},
                  marks=pytest.mark.slow),
     SMALL_SAC,
-], ids=["ppo", "residual-ppo", "residual-sac"])
+], ids=["ppo-v1", "residual-ppo", "residual-sac"])
 def test_kill_and_resume_loses_nothing_and_same_seed_same_checkpoint(tmp_path, data):
     cfg = write(tmp_path, "small.yaml", data)
     step, total = data["checkpoint_every"], data["total_timesteps"]

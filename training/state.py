@@ -1,11 +1,11 @@
-"""Exact training state as plain arrays: environments, normaliser, RNGs, replay buffer.
+"""Exact training state as plain arrays: normaliser, RNGs, replay buffer, episode log.
 
 A checkpoint must let a stopped run continue exactly as the uninterrupted run would have:
 besides the model (SB3's zip: parameters, optimiser, counters, last observation), that
-takes the batched task's state (every copy's physics state, phase, streams, episode
-accumulators), the observation and return normaliser, the global RNGs that SB3 draws from
-(torch for actions, NumPy for minibatches) and, for SAC, the replay buffer. All of it is
-stored with ``numpy.savez`` (``allow_pickle=False`` on load), as are the episode
+takes the batched task's state (``Task.state_dict``: what each of its owners declares,
+``envs.physics.stateful``), the observation and return normaliser, the global RNGs that
+SB3 draws from (torch for actions, NumPy for minibatches) and, for SAC, the replay buffer.
+All of it is stored with ``numpy.savez`` (``allow_pickle=False`` on load), as are the episode
 statistics that SB3 and ``VecMonitor`` log.
 """
 
@@ -17,72 +17,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from envs.physics.model import PhysicsModel
-from envs.physics.params import BatchParams
-
-
-def _owners(task: Any) -> dict[str, Any]:
-    sim = task.sim
-    owners = {"task": task, "sim": sim, "modes": sim.modes, "events": sim.events}
-    for name in ("dryden", "noise"):
-        if hasattr(task, name):
-            owners[name] = getattr(task, name)
-    if hasattr(task, "dryden"):
-        owners["dryden_streams"] = task.dryden.streams
-    return owners
-
-
-_SCALARS = {"task": ("_hist_pos",), "sim": ("_lagging",)}
-
-
-def task_state(task: Any) -> dict[str, np.ndarray]:
-    """Every array of a batched task (and its simulator) by dotted name."""
-    out: dict[str, np.ndarray] = {}
-    pilot = getattr(task, "autopilot", None)
-    if pilot is not None:  # Landing-v1: the UAV's autopilot declares its own state
-        out.update({f"autopilot.{k}": v for k, v in pilot.get_state().items()})
-    for owner_name, owner in _owners(task).items():
-        for key, value in vars(owner).items():
-            if isinstance(value, np.ndarray) and value.dtype != object:
-                out[f"{owner_name}.{key}"] = value.copy()
-        for key in _SCALARS.get(owner_name, ()):
-            if hasattr(owner, key):
-                out[f"{owner_name}.{key}"] = np.asarray(getattr(owner, key))
-    bp = task.sim.model.params
-    for key in bp.per_copy:
-        out[f"params.{key}"] = np.asarray(bp.values[key]).copy()
-    if hasattr(task, "_wind"):
-        out["task._wind"] = np.asarray(task._wind).copy()
-    return out
-
-
-def load_task_state(task: Any, state: dict[str, np.ndarray]) -> None:
-    """Restore :func:`task_state` into a task built with the same settings."""
-    owners = _owners(task)
-    values = dict(task.sim.model.params.values)
-    pilot = {k.partition(".")[2]: v for k, v in state.items() if k.startswith("autopilot.")}
-    if pilot:
-        task.autopilot.set_state(pilot)
-    for name, value in state.items():
-        owner_name, _, key = name.partition(".")
-        if owner_name == "autopilot":
-            continue
-        if owner_name == "params":
-            values[key] = np.array(value)
-            continue
-        owner = owners[owner_name]
-        current = getattr(owner, key, None)
-        if isinstance(current, np.ndarray) and current.shape != value.shape:
-            raise ValueError(f"checkpoint: {name} has shape {value.shape}, the task "
-                             f"{current.shape}")
-        if key in _SCALARS.get(owner_name, ()):
-            setattr(owner, key, value.item())
-        else:
-            setattr(owner, key, np.array(value))
-    sim = task.sim
-    sim.model = PhysicsModel(BatchParams(sim.model.params.base, sim.n, values))
-    sim.modes.refresh()
 
 
 def rng_state() -> dict[str, np.ndarray]:

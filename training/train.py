@@ -40,12 +40,10 @@ from training.state import (
     load_normalizer_state,
     load_replay_state,
     load_rng_state,
-    load_task_state,
     normalizer_state,
     replay_state,
     rng_state,
     save_npz,
-    task_state,
 )
 
 
@@ -362,7 +360,7 @@ def save_checkpoint(run: Path, model: Any, venv: Any, cfg: TrainConfig,
     final = checkpoint_dir(run, step)
     tmp = Path(tempfile.mkdtemp(dir=run / "checkpoints", prefix=".tmp_"))
     save_policy(model, venv, cfg, tmp / "model.zip")
-    arrays = {f"task.{k}": v for k, v in task_state(base_env(venv).task).items()}
+    arrays = {f"task.{k}": v for k, v in base_env(venv).task.state_dict().items()}
     arrays.update(rng_state())
     arrays.update(episode_log_state(model, venv))
     arrays.update({f"norm.{k}": v for k, v in normalizer_state(venv).items()})
@@ -373,7 +371,7 @@ def save_checkpoint(run: Path, model: Any, venv: Any, cfg: TrainConfig,
     if getattr(model, "replay_buffer", None) is not None:
         arrays.update(replay_state(model.replay_buffer))
     if residual_env(venv) is not None:
-        arrays.update(residual_env(venv).get_state())
+        arrays.update(residual_env(venv).state_dict())
     save_npz(tmp / "state.npz", arrays)
     _write_text(tmp / "callback.json", json.dumps({**state, "step": step}) + "\n")
     if final.exists():
@@ -384,8 +382,8 @@ def save_checkpoint(run: Path, model: Any, venv: Any, cfg: TrainConfig,
 
 def restore_state(model: Any, venv: Any, arrays: dict[str, np.ndarray]) -> None:
     """Put a checkpoint's ``state.npz`` back into the loaded model and its environments."""
-    load_task_state(base_env(venv).task,
-                    {k[5:]: v for k, v in arrays.items() if k.startswith("task.")})
+    base_env(venv).task.load_state_dict(
+        {k[5:]: v for k, v in arrays.items() if k.startswith("task.")})
     load_normalizer_state(venv, {k[5:]: v for k, v in arrays.items() if k.startswith("norm.")})
     model._last_obs = arrays["last_obs"]
     model._last_episode_starts = arrays["last_episode_starts"]
@@ -394,7 +392,7 @@ def restore_state(model: Any, venv: Any, arrays: dict[str, np.ndarray]) -> None:
     if getattr(model, "replay_buffer", None) is not None:
         load_replay_state(model.replay_buffer, arrays)
     if residual_env(venv) is not None:
-        residual_env(venv).set_state(arrays)
+        residual_env(venv).load_state_dict(arrays)
     if "log.ep_r" in arrays:  # checkpoints before 0.2 lack them: the statistics start afresh
         load_episode_log_state(model, venv, arrays)
     load_rng_state(arrays)

@@ -21,6 +21,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from .model import PhysicsModel
+from .stateful import Stateful
 
 ELEVATOR, AILERON, THRUST = 0, 1, 2
 NAMES = ("elevator_rad", "aileron_rad", "thrust_N")
@@ -61,8 +62,10 @@ def neutral(model: PhysicsModel, n: int) -> np.ndarray:
     return out
 
 
-class Actuators:
+class Actuators(Stateful):
     """Actuator positions ``(3, N)`` of N copies (start neutral)."""
+
+    STATE = ("position",)
 
     def __init__(self, model: PhysicsModel):
         self.position = neutral(model, model.num_copies)

@@ -51,6 +51,7 @@ from .frames import (
 )
 from .model import PhysicsModel, sym_apply
 from .state import Phase
+from .stateful import Stateful
 
 
 @dataclass
@@ -82,7 +83,7 @@ class Inputs:
 
 
 @dataclass
-class Modes:
+class Modes(Stateful):
     """Per-copy discrete state: phase, capture anchor and the suspension's cooling state.
 
     ``anchor_s`` is the anchor A in the cart frame (set at first contact);
@@ -91,6 +92,12 @@ class Modes:
     ``Y = z_m . y_s`` at cooling; ``cool_y_sums`` = ``(sum c_i, sum b_x,i c_i, sum b_y,i c_i)``
     of the lateral cooling positions ``c_i`` (set with :meth:`set_cooling`).
     """
+
+    STATE = ("phase", "anchor_s", "cool_y_m", "cool_h_m", "cool_pitch", "cool_roll",
+             "cool_y_sums", "latched", "latch_anchor_s", "latch_q0")
+    #: the masks :meth:`refresh` derives from the phase, and its cache of capture gains
+    TRANSIENT = ("attached", "captured", "crashed", "any_attached", "any_captured",
+                 "any_latched", "any_crashed", "captured_f", "latched_f", "_gains")
 
     phase: np.ndarray
     anchor_s: np.ndarray
@@ -139,6 +146,10 @@ class Modes:
         self.captured_f = self.captured.astype(float)
         self.latched_f = self.latched.astype(float)
         self._gains: tuple[Any, PhysicsModel | None] = ((), None)
+
+    def restored(self) -> None:
+        """The masks of a restored phase (``envs.physics.stateful``)."""
+        self.refresh()
 
     def capture_gains(self, model: PhysicsModel) -> tuple[Any, Any, Any, Any]:
         """Negated capture coefficients, zero where not captured.

@@ -91,6 +91,8 @@ def _nonzero(v: Any) -> bool:
 class PhysicsModel:
     """Everything the right-hand side needs, derived from per-copy parameters."""
 
+    TRANSIENT = ("_takes",)  # the kept sub-models of :meth:`take` (envs.physics.stateful)
+
     def __init__(self, bp: BatchParams):
         self.params = bp
         self.num_copies = bp.num_copies

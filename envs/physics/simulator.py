@@ -46,6 +46,7 @@ from .params import (
     load_params,
 )
 from .state import NX, Phase
+from .stateful import Stateful
 
 BACKENDS = ("compiled", "numpy")
 
@@ -80,8 +81,15 @@ class NonFiniteStateError(FloatingPointError):
 
 
 @dataclass
-class EventLog:
+class EventLog(Stateful):
     """Per-copy event records; NaN until the event happened."""
+
+    STATE = ("liftoff_time_s", "liftoff_speed_mps", "liftoff_distance_m", "touchdown_time_s",
+             "touchdown_distance_m", "touchdown_point_s", "touchdown_velocity_s",
+             "crossing_point_s", "touchdown_uav_euler_rad", "touchdown_com_s", "miss_time_s",
+             "box_contact_time_s", "latch_time_s", "unlatch_time_s", "crash_time_s",
+             "peak_reaction_force_N", "peak_box_force_N", "min_support_gap_m",
+             "step_peak_reaction_force_N")
 
     n: int
     liftoff_time_s: np.ndarray = field(init=False)
@@ -153,7 +161,7 @@ def _as_batch(params: LauncherParams | BatchParams | str, num_copies: int | None
     return params.batch(1 if num_copies is None else num_copies, overrides)
 
 
-class LauncherSim:
+class LauncherSim(Stateful):
     """N copies of the coupled cart-UAV model, advanced together with fixed-step RK4.
 
     Parameters
@@ -175,6 +183,14 @@ class LauncherSim:
         ``"numpy"``: in :mod:`envs.physics.dynamics`; ``None`` (default): the environment
         variable ``MAGLAUNCH_BACKEND`` if set, else compiled where numba is installed.
     """
+
+    #: checkpointed state (``envs.physics.stateful``); the per-copy parameters too
+    STATE = ("_y", "t", "armed", "uav_x0", "_clearance", "_lag", "_lagging", "seated_s",
+             "frozen")
+    PARTS = ("modes", "events", "actuators")
+    #: the other half of the state's double buffer, RK4's stages, the step's forces, the
+    #: compiled path's view of the model
+    TRANSIENT = ("_y_next", "_rk", "_aux0", "_aux1", "_compiled")
 
     def __init__(self, params: LauncherParams | BatchParams | str = "gabriel",
                  num_copies: int | None = None, overrides: dict[str, Any] | None = None, *,
@@ -274,6 +290,28 @@ class LauncherSim:
         self._clearance[idx] = np.where(self.armed[idx], self._clearance_of(y, sub), np.inf)
         self.events.clear(idx)
         self.actuators.reset(idx, sub)
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The declared state, and the per-copy parameters as ``params.<group.field>``."""
+        out = super().state_dict()
+        bp = self.model.params
+        out.update({f"params.{k}": np.array(bp.values[k]) for k in bp.per_copy})
+        return out
+
+    FLEXIBLE = ("params.",)  # the per-copy parameters set so far
+
+    def _load(self, state: dict[str, np.ndarray]) -> None:
+        values = dict(self.model.params.values)
+        for key, value in state.items():
+            name = key[7:]
+            if key.startswith("params."):
+                if name not in BATCHABLE or np.shape(value) != (self.n,):
+                    raise ValueError(f"state {key} of shape {np.shape(value)} is not allowed: "
+                                     f"per-copy parameters are the names of BATCHABLE, "
+                                     f"shape ({self.n},)")
+                values[name] = np.array(value)
+        self.model = PhysicsModel(BatchParams(self.params, self.n, values))
+        super()._load(state)
 
     def freeze(self, idx: Any, frozen: bool = True) -> None:
         """Hold copies ``idx`` where they are (``frozen``), or let them run again.
