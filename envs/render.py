@@ -3,9 +3,9 @@
 :class:`FrameRenderer` draws one instant of one copy from the geometry of
 :func:`envs.scene.scene_description` (the same description the replay viewer uses): the
 track bed, the two magnet rails with distance posts every ``post_spacing_m`` (labelled in
-metres, the usable-track ends in red where the scene gives them), the cart's plate, its
-four cryostat boxes and the UAV's platform, the UAV (fuselage, high wing, tailplane and fin)
-and, while the UAV is captured, an arrow for the reaction force acting on it.
+metres, the usable-track ends in red where the scene gives them), the cart's and the UAV's
+parts (the scene's ``"parts"``, the list the viewer draws) and, while the UAV is captured,
+an arrow for the reaction force acting on it.
 
 The sample is a mapping with the trajectory channel names of ``docs/replay.md`` for ONE
 instant: ``cart_pos_f`` (3,), ``cart_quat`` (4,), ``uav_pos_f`` (3,), ``uav_quat`` (4,),
@@ -22,17 +22,15 @@ read back through ``buffer_rgba()``; text is blitted from glyph masks rendered o
 chose this over mplot3d because we place a true perspective camera where we want it
 (beside or above the cart, at a distance that keeps cart and UAV in view), clip the ground
 plane at the near plane, control the drawing order, and pay for one collection per frame
-instead of mplot3d's per-artist 3D machinery; the scene (boxes that do not interpenetrate)
-is simple enough for depth sorting by tile. About 10 ms per 640x400 frame on one core of
-the development machine (about 30 ms at 1280x800). The output is deterministic: the same
-sample gives the same array.
+instead of mplot3d's per-artist 3D machinery; the scene (boxes, clipped where the parts of
+a body overlap) is simple enough for depth sorting by tile. About 10 ms per 640x400 frame
+on one core of the development machine (about 30 ms at 1280x800). The output is
+deterministic: the same sample gives the same array.
 
 Cameras (:data:`CAMERAS`): ``"side"`` looks from the right of the track, slightly from
 above; ``"top"`` looks straight down with the track running left to right (the track's
-left, ``-y``, at the top of the image). Both are chase cameras by default: they look at
-the midpoint of cart and UAV (the UAV's offset clipped to ``max_frame_m``) from a distance
-that fits both, never nearer than ``distance_m``; with ``target_f`` they stay fixed,
-looking at that point from ``distance_m``. Bodies too small to see get a ring marker.
+left, ``-y``, at the top of the image). Both chase cart and UAV unless ``target_f`` fixes
+them (:class:`FrameRenderer`'s parameters). Bodies too small to see get a ring marker.
 """
 
 from __future__ import annotations
@@ -50,6 +48,7 @@ from matplotlib.patches import Polygon
 from matplotlib.transforms import IdentityTransform
 
 from envs.physics.frames import quat_to_matrix
+from envs.scene import scene_parts
 
 #: camera names accepted by :class:`FrameRenderer`
 CAMERAS = ("side", "top")
@@ -58,12 +57,10 @@ SAMPLE_KEYS = ("cart_pos_f", "cart_quat", "uav_pos_f", "uav_quat", "phase",
                "reaction_force_f")
 PHASE_NAMES = {0: "attached", 1: "free flight", 2: "captured"}
 
-#: RGB colours (0-1) of the drawn parts; the UAV's wing colour is used nowhere else
+#: RGB colours (0-1) of the track, the arrows and the text (the parts carry their own)
 COLOURS = {
     "sky": (0.80, 0.88, 0.96), "ground": (0.56, 0.66, 0.50), "bed": (0.56, 0.55, 0.52),
     "rail": (0.42, 0.44, 0.50), "post": (0.95, 0.95, 0.95), "post_usable": (0.85, 0.15, 0.15),
-    "plate": (0.80, 0.84, 0.90), "box": (0.16, 0.34, 0.70), "platform": (0.40, 0.42, 0.46),
-    "fuselage": (0.96, 0.96, 0.94), "wing": (0.98, 0.55, 0.05), "tail": (0.90, 0.40, 0.05),
     "force": (0.85, 0.05, 0.45), "marker": (0.85, 0.05, 0.45), "text": (0.10, 0.10, 0.12),
 }
 
@@ -154,21 +151,16 @@ def _rotation(q: np.ndarray, key: str) -> np.ndarray:
 def _outside(lo: np.ndarray, hi: np.ndarray, plo: np.ndarray, phi: np.ndarray
              ) -> list[tuple[np.ndarray, np.ndarray]]:
     """Disjoint boxes covering the box ``lo``-``hi`` less its overlap with ``plo``-``phi``."""
-    parts = []
-    lo, hi = lo.copy(), hi.copy()
+    if np.any(hi <= plo) or np.any(lo >= phi):  # apart (or touching): the whole box
+        return [(lo, hi)]
+    parts, lo, hi, axes = [], lo.copy(), hi.copy(), np.arange(3)
     for axis in (2, 1, 0):  # peel slabs off along z, then y, then x
         if lo[axis] < plo[axis]:
-            h = hi.copy()
-            h[axis] = min(hi[axis], plo[axis])
-            parts.append((lo.copy(), h))
-            lo[axis] = min(hi[axis], plo[axis])
+            parts.append((lo.copy(), np.where(axes == axis, plo, hi)))
+            lo[axis] = plo[axis]
         if hi[axis] > phi[axis]:
-            low = lo.copy()
-            low[axis] = max(lo[axis], phi[axis])
-            parts.append((low, hi.copy()))
-            hi[axis] = max(lo[axis], phi[axis])
-        if lo[axis] >= hi[axis]:
-            break
+            parts.append((np.where(axes == axis, phi, lo), hi.copy()))
+            hi[axis] = phi[axis]
     return [(a, b) for a, b in parts if np.all(b - a > 1e-9)]
 
 
@@ -244,44 +236,23 @@ class FrameRenderer:
     def _build_geometry(self) -> None:
         cart, uav, track = self.scene["cart"], self.scene["uav"], self.scene["track"]
         c = COLOURS
-        # cart (s frame, from the centre of mass): the plate, the boxes where they are not
-        # inside the plate (above it, beside it, below it), the UAV's platform
-        m = _Mesh(tile=0.07)
-        cx, cy, cz = (float(v) for v in cart["centre_s"])
-        hl, hw, hh = (0.5 * float(cart[k]) for k in ("length_m", "width_m", "height_m"))
-        plate_lo = np.array([cx - hl, cy - hw, cz - hh])
-        plate_hi = np.array([cx + hl, cy + hw, cz + hh])
-        m.box(plate_lo, plate_hi, c["plate"])
-        size = np.asarray(cart["box_size_m"], float)
-        for b in cart["boxes_s"]:  # bottom-face centres; a box reaches up by its height
-            lo = np.array([b[0] - size[0] / 2, b[1] - size[1] / 2, b[2] - size[2]])
-            hi = np.array([b[0] + size[0] / 2, b[1] + size[1] / 2, b[2]])
-            for part_lo, part_hi in _outside(lo, hi, plate_lo, plate_hi):
-                m.box(part_lo, part_hi, c["box"])
-        top = cz - hh
-        pz = float(cart["platform_z_s"])
-        if pz < top:
-            m.box((cx - 0.07, cy - 0.05, pz), (cx + 0.07, cy + 0.05, top), c["platform"])
-        self._cart = m.arrays()
-        self._cart_radius = float(np.hypot(hl, hw))
-        # UAV (b frame, from the centre of mass)
-        m = _Mesh(tile=0.09)
-        span, chord = float(uav["span_m"]), float(uav["chord_m"])
-        length = float(uav["fuselage_length_m"])
-        rx = float(uav["reference_b"][0])  # 25 % MAC point
-        zc = float(uav["contact_b"][2])  # fuselage bottom: the contact point
-        fh, fw = 0.09, 0.09
-        nose, tail = rx + 0.38 * length, rx - 0.62 * length
-        m.box((tail, -fw / 2, zc - fh), (nose, fw / 2, zc), c["fuselage"])
-        wz = zc - fh  # high wing on top of the fuselage
-        m.box((rx - 0.75 * chord, -span / 2, wz - 0.02), (rx + 0.25 * chord, span / 2, wz),
-              c["wing"])
-        tc = 0.4 * chord
-        m.box((tail, -0.19 * span, zc - 0.6 * fh - 0.012),
-              (tail + tc, 0.19 * span, zc - 0.6 * fh), c["tail"])
-        m.box((tail, -0.006, wz - 0.17), (tail + 0.9 * tc, 0.006, wz), c["tail"])
-        self._uav = m.arrays()
-        self._uav_radius = float(0.5 * max(span, length))
+        # cart (s frame) and UAV (b frame), from their centres of mass: the scene's parts,
+        # each where it is not inside an earlier part of its body (a box through the plate)
+        meshes = {"cart": _Mesh(tile=0.07), "uav": _Mesh(tile=0.09)}
+        drawn: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {"cart": [], "uav": []}
+        for p in self.scene["parts"] if "parts" in self.scene else scene_parts(self.scene):
+            if p["shape"] != "box":
+                raise ValueError(f"scene part {p['name']!r}: shape {p['shape']!r} is not 'box'")
+            solid = np.asarray(p["min_m"], float), np.asarray(p["max_m"], float)
+            pieces = [solid]
+            for lo, hi in drawn[p["body"]]:
+                pieces = [q for a, b in pieces for q in _outside(a, b, lo, hi)]
+            drawn[p["body"]].append(solid)
+            for lo, hi in pieces:
+                meshes[p["body"]].box(lo, hi, p["colour"])
+        self._cart, self._uav = meshes["cart"].arrays(), meshes["uav"].arrays()
+        self._cart_radius = float(0.5 * np.hypot(cart["length_m"], cart["width_m"]))
+        self._uav_radius = float(0.5 * max(uav["span_m"], uav["fuselage_length_m"]))
         self._contact_b = np.asarray(uav["contact_b"], float)
         # track (f frame): bed (drawn first), rails in segments, distance posts
         length_t = float(track["length_m"])
@@ -338,7 +309,6 @@ class FrameRenderer:
         ax.set_xlim(0.0, self.width)
         ax.set_ylim(self.height, 0.0)
         ax.set_facecolor(COLOURS["sky"])
-        self._ax = ax
         self._ground = Polygon(np.zeros((3, 2)), closed=True, facecolor=COLOURS["ground"],
                                edgecolor="none", zorder=0)
         ax.add_patch(self._ground)
@@ -420,13 +390,11 @@ class FrameRenderer:
         self._ground.set_xy(self._project(gc) if len(gc) >= 3 else np.zeros((3, 2)))
 
         # every face in f: track, cart, UAV; culled, shaded, clipped, sorted far to near
-        q_c, n_c, c_c, l_c = self._cart
-        q_u, n_u, c_u, l_u = self._uav
-        q_t, n_t, c_t, l_t = self._track
-        quads = np.concatenate([q_t, q_c @ r_cart.T + cart_p, q_u @ r_uav.T + uav_p])
-        normals = np.concatenate([n_t, n_c @ r_cart.T, n_u @ r_uav.T])
-        base = np.concatenate([c_t, c_c, c_u])
-        layer = np.concatenate([l_t, l_c, l_u])
+        bodies = ((self._track, np.eye(3), 0.0), (self._cart, r_cart, cart_p),
+                  (self._uav, r_uav, uav_p))
+        quads = np.concatenate([m[0] @ r.T + p for m, r, p in bodies])
+        normals = np.concatenate([m[1] @ r.T for m, r, _ in bodies])
+        base, layer = (np.concatenate([m[k] for m, _, _ in bodies]) for k in (2, 3))
         centre = quads.mean(axis=1)
         keep = np.einsum("ij,ij->i", normals, centre - cam) < 0.0  # faces towards the camera
         quads, normals, base, layer = quads[keep], normals[keep], base[keep], layer[keep]

@@ -9,6 +9,9 @@ environments' ``render_mode="rgb_array"`` (``envs/render.py``) both draw from it
 
 Values the physics does not carry (box size, rail size, fuselage length, tail) are display
 sizes, marked as such in :data:`DISPLAY` (the rails from P2's hardware description).
+
+``"parts"`` (:func:`scene_parts`) is the one list of the cart's and the UAV's parts that
+both renderers draw as they are (the format and the choice of each part: ``docs/replay.md``).
 """
 
 from __future__ import annotations
@@ -25,6 +28,12 @@ DISPLAY = {
     "fuselage_length_factor": 2.6,  # fuselage length over the mean chord
     "post_spacing_m": 10.0,
     "bed_width_m": 0.4,  # the track's base, 400 mm (P2), from the rails down to the ground
+}
+
+#: RGB colours (0-1) of the parts; the wing's and the tail's orange is used nowhere else
+PART_COLOURS = {
+    "plate": (0.80, 0.84, 0.90), "box": (0.16, 0.34, 0.70), "platform": (0.40, 0.42, 0.46),
+    "fuselage": (0.96, 0.96, 0.94), "wing": (0.98, 0.55, 0.05), "tail": (0.90, 0.40, 0.05),
 }
 
 
@@ -49,7 +58,7 @@ def scene_description(params: LauncherParams, track_length_m: float = 250.0,
 
     rails_y = sorted({float(b[1]) for b in cart.box_positions_m})
     fuselage = DISPLAY["fuselage_length_factor"] * float(uav.chord_m)
-    return {
+    scene: dict[str, Any] = {
         "cart": {
             "length_m": float(cart.length_m), "width_m": float(cart.width_m),
             "height_m": float(cart.height_m),
@@ -76,3 +85,38 @@ def scene_description(params: LauncherParams, track_length_m: float = 250.0,
         },
         "display_only": sorted(DISPLAY),
     }
+    scene["parts"] = scene_parts(scene)
+    return scene
+
+
+def scene_parts(scene: dict[str, Any]) -> list[dict[str, Any]]:
+    """The parts of cart and UAV from ``scene``'s dimensions (table: ``docs/replay.md``)."""
+    def part(name: str, body: str, colour: str, lo: Any, hi: Any, own: bool = False) -> dict:
+        return {"name": name, "body": body, "shape": "box", "min_m": list(lo),
+                "max_m": list(hi), "colour": list(PART_COLOURS[colour]), "episode_colour": own}
+
+    cart, uav = scene["cart"], scene["uav"]
+    (cx, cy, cz), (bx, by, bz) = cart["centre_s"], cart["box_size_m"]
+    hl, hw, hh = (0.5 * cart[k] for k in ("length_m", "width_m", "height_m"))
+    pz, dl, dw = cart["platform_z_s"], 0.55 * hl, 0.45 * hw  # the deck's top, half sizes
+    deck, top = pz + 0.006, cz - hh  # the deck's underside, the plate's top
+    parts = [part("plate", "cart", "plate", (cx - hl, cy - hw, top), (cx + hl, cy + hw, cz + hh)),
+             *(part(f"box {k + 1}", "cart", "box", (x - bx / 2, y - by / 2, z - bz),
+                    (x + bx / 2, y + by / 2, z)) for k, (x, y, z) in enumerate(cart["boxes_s"])),
+             part("platform", "cart", "platform", (cx - dl, cy - dw, pz), (cx + dl, cy + dw, deck))]
+    posts = [(cx + 0.8 * sx * dl, cy + 0.8 * sy * dw) for sx in (1, -1) for sy in (1, -1)]
+    if top - deck > 1e-4:  # posts from the plate's top up to the deck
+        parts += [part(f"platform post {k + 1}", "cart", "platform", (x - 0.006, y - 0.006, deck),
+                       (x + 0.006, y + 0.006, top)) for k, (x, y) in enumerate(posts)]
+    span, chord, length = uav["span_m"], uav["chord_m"], uav["fuselage_length_m"]
+    (rx, ry, rz), zc, fh = uav["reference_b"], uav["contact_b"][2], 0.09
+    nose, tail = rx + 0.38 * length, rx - 0.62 * length
+    wz, wt = rz - 0.018 * length, max(0.008, 0.05 * chord)  # the wing's centre and thickness
+    return parts + [
+        part("fuselage", "uav", "fuselage", (tail, -fh / 2, zc - fh), (nose, fh / 2, zc), True),
+        part("wing", "uav", "wing", (rx - 0.75 * chord, ry - span / 2, wz - wt / 2),
+             (rx + 0.25 * chord, ry + span / 2, wz + wt / 2)),
+        part("tailplane", "uav", "tail", (tail, -0.19 * span, zc - 0.6 * fh - 0.012),
+             (tail + 0.4 * chord, 0.19 * span, zc - 0.6 * fh)),
+        part("fin", "uav", "tail", (tail, -0.006, zc - fh - 0.17),
+             (tail + 0.36 * chord, 0.006, zc - fh), True)]

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 
 from envs.physics import load_params
 from envs.render import CAMERAS, SAMPLE_KEYS, FrameRenderer
-from envs.scene import scene_description
+from envs.scene import scene_description, scene_parts
 
 SCENE = scene_description(load_params("gabriel", warn=False), 250.0, usable=(5.0, 200.0))
 X0 = 20.0
@@ -156,3 +158,72 @@ def test_bad_arguments():
         r.render({**sample(), "uav_quat": np.zeros(4)})
     with pytest.raises(ValueError, match="not finite"):
         r.render({**sample(), "uav_pos_f": np.array([np.nan, 0.0, 0.0])})
+
+
+def _bounds(part):
+    return np.array(part["min_m"]), np.array(part["max_m"])
+
+
+def test_scene_parts_follow_the_physics_geometry():
+    # the drawing docs/replay.md chose for each part, from the gabriel parameter set
+    parts = {p["name"]: p for p in SCENE["parts"]}
+    assert list(parts) == ["plate", "box 1", "box 2", "box 3", "box 4", "platform",
+                           *(f"platform post {k}" for k in range(1, 5)),
+                           "fuselage", "wing", "tailplane", "fin"]
+    assert {p["body"] for p in SCENE["parts"][:10]} == {"cart"}
+    assert {p["body"] for p in SCENE["parts"][10:]} == {"uav"}
+    cart, uav = SCENE["cart"], SCENE["uav"]
+    for k, b in enumerate(cart["boxes_s"]):  # up from the physics' bottom-face centres
+        lo, hi = _bounds(parts[f"box {k + 1}"])
+        np.testing.assert_allclose([*(0.5 * (lo + hi))[:2], hi[2]], b, atol=1e-12)
+    lo, hi = _bounds(parts["platform"])  # a deck whose top is the platform plane
+    assert lo[2] == pytest.approx(cart["platform_z_s"]) == pytest.approx(-0.06)
+    np.testing.assert_allclose(hi - lo, [0.275, 0.1665, 0.006], atol=1e-12)
+    post_lo, post_hi = _bounds(parts["platform post 1"])  # from the plate's top to the deck
+    assert post_hi[2] == pytest.approx(-0.0125) and post_lo[2] == pytest.approx(hi[2])
+    lo, hi = _bounds(parts["fuselage"])  # its bottom on the contact point
+    assert hi[2] == pytest.approx(uav["contact_b"][2]) == pytest.approx(0.04)
+    length = uav["fuselage_length_m"]
+    assert (hi[0], lo[0]) == pytest.approx((0.38 * length, -0.62 * length))
+    lo, hi = _bounds(parts["wing"])  # quarter chord at the reference point
+    assert (lo[0], hi[0]) == pytest.approx((-0.75 * uav["chord_m"], 0.25 * uav["chord_m"]))
+    assert hi[1] - lo[1] == pytest.approx(uav["span_m"])
+    assert 0.5 * (lo[2] + hi[2]) == pytest.approx(-0.018 * length)
+    # a scene without "parts" (an older file) gets the same list from its dimensions
+    assert scene_parts({k: v for k, v in SCENE.items() if k != "parts"}) == SCENE["parts"]
+
+
+def test_each_part_of_the_scene_is_drawn_on_its_body():
+    # the meshes hold exactly the parts' colours, each part on its own body
+    r = FrameRenderer(SCENE, width=64, height=48)
+    for body, mesh in (("cart", r._cart), ("uav", r._uav)):
+        want = {tuple(p["colour"]) for p in SCENE["parts"] if p["body"] == body}
+        assert {tuple(c) for c in mesh[2]} == want, body
+    for k, part in enumerate(SCENE["parts"]):
+        scene = copy.deepcopy(SCENE)
+        scene["parts"][k]["colour"] = [0.0, 1.0, 0.0]
+        r = FrameRenderer(scene, width=64, height=48)
+        mine, other = (r._cart, r._uav) if part["body"] == "cart" else (r._uav, r._cart)
+        assert np.all(mine[2] == [0.0, 1.0, 0.0], axis=1).sum() > 0, part["name"]
+        assert not np.all(other[2] == [0.0, 1.0, 0.0], axis=1).any(), part["name"]
+
+
+def cyan(img):
+    r, g, b = (img[..., k].astype(int) for k in range(3))
+    return (g > 120) & (b > 120) & (r < 60)
+
+
+def test_a_part_added_to_the_scene_is_drawn(side):
+    assert cyan(side.render(sample())).sum() == 0
+    scene = copy.deepcopy(SCENE)
+    scene["parts"].append({"name": "beacon", "body": "uav", "shape": "box",
+                           "min_m": [-0.05, -0.05, -0.35], "max_m": [0.05, 0.05, -0.25],
+                           "colour": [0.0, 0.8, 0.8], "episode_colour": False})
+    r = FrameRenderer(scene, camera="side", target_f=(X0, 0.0, -0.05))
+    u0, v0 = centroid(cyan(r.render(sample())))
+    u1, v1 = centroid(cyan(r.render(sample(uav_dx=0.4))))  # it moves with the UAV
+    assert u1 - u0 > 20 and abs(v1 - v0) < 3
+    assert v0 < centroid(orange(r.render(sample())))[1] - 10  # above the UAV (-z is up)
+    scene["parts"][-1]["shape"] = "sphere"
+    with pytest.raises(ValueError, match="'beacon': shape 'sphere' is not 'box'"):
+        FrameRenderer(scene)
