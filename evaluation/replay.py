@@ -2,13 +2,10 @@
 
 ``python -m evaluation.replay FILE... --out viewer.html [--title TITLE]``
 
-Each FILE is one episode (``docs/replay.md``); several are shown at once, each on its own
-copy of the track side by side (e.g. policies on the same scenario). The page works opened
-from disk (``file://``), without a server or network: it inlines the vendored three.js
-bundle (``evaluation/viewer/vendor/three-bundle.min.js``, rebuilt with ``npm run build`` in
-``evaluation/viewer``; never needed at run time), the viewer's script
-(``evaluation/viewer/app.js``) and the episodes. The page's controls are described in
-``docs/replay.md`` ("The viewer").
+Each FILE is one episode; several are shown side by side. The page (``docs/replay.md``,
+"The viewer") works from disk: it inlines the vendored three.js bundle
+(``evaluation/viewer/vendor/three-bundle.min.js``), ``evaluation/viewer/app.js`` and the
+episodes.
 
 Embedded data (``<script type="application/json" id="maglaunch-data">``, format
 ``maglaunch.viewer`` version 1)::
@@ -38,7 +35,9 @@ from typing import Any
 
 import numpy as np
 
+from envs.physics import load_params
 from envs.recording import Trajectory, TrajectoryFormatError, json_default, load_trajectory
+from envs.scene import scene_description, scene_parts
 from evaluation.io import atomic_write
 
 VIEWER_DIR = Path(__file__).resolve().parent / "viewer"
@@ -111,12 +110,9 @@ def _check(traj: Trajectory, name: str) -> None:
 
 
 def _scene(traj: Trajectory, name: str) -> dict[str, Any]:
-    """The episode's scene description: ``meta["scene"]``, else from ``meta["params"]``."""
+    """The episode's scene: ``meta["scene"]`` (else from ``meta["params"]``), with parts."""
     scene = traj.meta.get("scene")
     if scene is None and traj.meta.get("params"):
-        from envs.physics import load_params
-        from envs.scene import scene_description
-
         try:
             scene = scene_description(load_params(traj.meta["params"], warn=False))
         except Exception as e:  # an unknown parameter set: say which and why
@@ -125,7 +121,7 @@ def _scene(traj: Trajectory, name: str) -> dict[str, Any]:
     if not isinstance(scene, dict) or any(k not in scene for k in _SCENE_KEYS):
         raise ReplayInputError(f"{name}: meta['scene'] is missing or incomplete (needs "
                                f"{list(_SCENE_KEYS)}; see envs.scene.scene_description)")
-    return scene
+    return scene if "parts" in scene else {**scene, "parts": scene_parts(scene)}  # older files
 
 
 # ---- page -------------------------------------------------------------------------------
@@ -195,9 +191,6 @@ def page_html(trajectories: Sequence[Trajectory], title: str | None = None,
     except ValueError as e:
         raise ReplayInputError(f"episode metadata is not JSON without NaN: {e}") from e
     blob = blob.replace("<", "\\u003c")  # '<' only occurs inside JSON strings: same value
-    for p in (TEMPLATE, APP_JS, BUNDLE):
-        if not p.is_file():
-            raise FileNotFoundError(f"viewer source {p} is missing (see evaluation/viewer)")
     parts = {"TITLE": html.escape(title), "THREE": _script_safe(BUNDLE.read_text("utf-8")),
              "APP": _script_safe(APP_JS.read_text("utf-8")), "DATA": blob}
     # one pass over the template only: inserted text is never searched for markers
@@ -212,15 +205,9 @@ def build_viewer(trajectories: Iterable[Trajectory | str | Path], out: str | Pat
     Written atomically (a temporary file in ``out``'s folder, then renamed); returns ``out``.
     Raises :class:`ReplayInputError` for a missing or invalid trajectory.
     """
-    trajs: list[Trajectory] = []
-    files: list[str | None] = []
-    for item in trajectories:
-        if isinstance(item, Trajectory):
-            trajs.append(item)
-            files.append(None)
-        else:
-            trajs.append(load_episode(item))
-            files.append(Path(item).name)
+    items = list(trajectories)
+    trajs = [t if isinstance(t, Trajectory) else load_episode(t) for t in items]
+    files = [None if isinstance(t, Trajectory) else Path(t).name for t in items]
     text = page_html(trajs, title, files)
     return atomic_write(out, lambda fh: fh.write(text))
 

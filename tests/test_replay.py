@@ -21,7 +21,7 @@ import pytest
 from envs.physics import LauncherSim, Phase, load_params, rest_state, uav_flight_state
 from envs.physics.prediction import predict_touchdown
 from envs.recording import TrajectoryRecorder, load_trajectory, save_trajectory
-from envs.scene import scene_description
+from envs.scene import scene_description, scene_parts
 from evaluation import replay
 from evaluation.paper_cases import LANDING
 
@@ -155,6 +155,33 @@ def test_page_embeds_every_episode_exactly(tmp_path, traj_files):
     assert page.count("<script") == 3
     # written atomically: no temporary file left beside it
     assert sorted(p.name for p in out.parent.iterdir()) == ["v.html"]
+
+
+def _with_scene(path: Path, out: Path, edit) -> Path:
+    """A copy of the trajectory file ``path`` with ``edit(scene)`` applied to its scene."""
+    arrays = dict(np.load(path, allow_pickle=False))
+    meta = json.loads(str(arrays.pop("meta")))
+    edit(meta["scene"])
+    np.savez(out, meta=np.array(json.dumps(meta)), **arrays)
+    return out
+
+
+BEACON = {"name": "beacon", "body": "cart", "shape": "box", "min_m": [-0.15, -0.15, -0.65],
+          "max_m": [0.15, 0.15, -0.35], "colour": [0.0, 0.8, 0.8], "episode_colour": False}
+
+
+def test_page_carries_the_part_list(tmp_path, traj_files):
+    # the page holds the scene's parts as recorded; a file recorded before the part list
+    # gets them from its scene's dimensions (all else in the scene as recorded)
+    scene = load_trajectory(traj_files[0]).meta["scene"]
+    assert scene["parts"] == scene_parts(scene) and len(scene["parts"]) == 14
+    old = _with_scene(traj_files[0], tmp_path / "old.traj.npz", lambda s: s.pop("parts"))
+    more = _with_scene(traj_files[0], tmp_path / "more.traj.npz",
+                       lambda s: s["parts"].append(BEACON))
+    data = replay.read_page_data(replay.build_viewer([old, more], tmp_path / "v.html"))
+    got = [e["meta"]["scene"] for e in data["episodes"]]
+    assert got[0] == scene
+    assert got[1] == {**scene, "parts": [*scene["parts"], BEACON]}
 
 
 def test_labels_cannot_break_out_of_the_page(tmp_path, traj_files):
@@ -371,6 +398,29 @@ def test_two_episodes_from_the_cli_page(browser, traj_files, tmp_path):
         assert v.errors == []
     finally:
         v.close()
+
+
+def test_the_page_draws_the_scenes_part_list(browser, traj_files, tmp_path):
+    # the viewer builds one mesh per part of meta.scene.parts, on its body; a part added to
+    # the list is drawn (the same list envs.render draws: tests/test_render.py)
+    more = _with_scene(traj_files[0], tmp_path / "more.traj.npz",
+                       lambda s: s["parts"].append(BEACON))
+    parts = load_trajectory(more).meta["scene"]["parts"]
+    shots = []
+    for path in (traj_files[0], more):
+        v = Viewer(browser, replay.build_viewer([path], tmp_path / f"{path.stem}.html"))
+        try:
+            v.scrub(0.0)
+            drawn = v.state()["parts"]
+            shots.append(v.canvas_png())
+            assert v.errors == []
+        finally:
+            v.close()
+    assert drawn == [{body: [p["name"] for p in parts if p["body"] == body]
+                      for body in ("cart", "uav")}]
+    assert drawn[0]["cart"][-1] == "beacon"
+    r, g, b = (shots[1][..., k].astype(int) - shots[0][..., k].astype(int) for k in range(3))
+    assert ((r < -40) & (g >= -10) & (b > 0)).sum() > 200  # cyan where the beacon is
 
 
 @pytest.mark.slow

@@ -10,8 +10,9 @@
 // about x: a point (x, y, z)_f appears at three.js world (x, -z, y) (x along the track,
 // height up, lateral towards the viewer's right when looking along the track). Bodies are
 // groups inside fRoot posed directly with the file's position and quaternion; their meshes
-// are built in the body frames (cart s, UAV b: x forward, z down) relative to the body's
-// centre of mass, as in meta.scene. fToWorld() is the same mapping for camera poses.
+// are meta.scene.parts (envs/scene.py, the list rgb_array draws too), boxes in the body
+// frames (cart s, UAV b: x forward, z down) relative to the body's centre of mass.
+// fToWorld() is the same mapping for camera poses.
 //
 // Several episodes: episode k gets its own track copy (rails, posts), cart and UAV in a lane
 // shifted by k * laneSpacing to the right (+y_f). The episode selector chooses which one the
@@ -195,10 +196,6 @@
   const matRail = lambert("#6e4b4b");
   const matPost = lambert("#f4f4f4");
   const matBed = lambert("#8e8c85");
-  const matPlate = lambert("#aab4be");
-  const matBox = lambert("#23395d");
-  const matDeck = lambert("#e0a030");
-  const matWing = lambert("#f2f2f2");
 
   /** Rails, distance posts and usable-track markers of one lane (f coordinates). */
   function buildTrack(ep, lane) {
@@ -233,50 +230,20 @@
     }
   }
 
-  /** The cart in its frame s, relative to its centre of mass (meta.scene.cart). */
-  function buildCart(sc) {
+  /** One body's parts of meta.scene.parts (boxes min_m-max_m in the body frame from its
+   * centre of mass: cart s, UAV b); parts marked episode_colour in the episode's colour. */
+  function buildBody(parts, body, color) {
     const g = new THREE.Group();
-    const c = sc.centre_s;
-    g.add(box([sc.length_m, sc.width_m, sc.height_m], c, matPlate));
-    const bs = sc.box_size_m;  // along, across, up; boxes_s are the bottom-face centres
-    for (const b of sc.boxes_s) g.add(box(bs, [b[0], b[1], b[2] - bs[2] / 2], matBox));
-    // the platform the UAV lands on: a deck whose top is at platform_z_s, on four posts
-    const deckT = 0.006, deckL = 0.55 * sc.length_m, deckW = 0.45 * sc.width_m;
-    g.add(box([deckL, deckW, deckT], [c[0], c[1], sc.platform_z_s + deckT / 2], matDeck));
-    const plateTop = c[2] - sc.height_m / 2, postH = plateTop - (sc.platform_z_s + deckT);
-    if (postH > 1e-4) {
-      for (const sx of [-1, 1]) for (const sy of [-1, 1]) {
-        g.add(box([0.012, 0.012, postH],
-          [c[0] + sx * 0.4 * deckL, c[1] + sy * 0.4 * deckW, plateTop - postH / 2], matDeck));
-      }
+    for (const p of parts.filter(function (q) { return q.body === body; })) {
+      if (p.shape !== "box") throw new Error("scene part " + p.name + ": shape " + p.shape + " is not drawn");
+      const c = p.episode_colour ? new THREE.Color(color)
+        : new THREE.Color().setRGB(p.colour[0], p.colour[1], p.colour[2], THREE.SRGBColorSpace);
+      const lo = p.min_m, hi = p.max_m;
+      const m = box([0, 1, 2].map(function (k) { return hi[k] - lo[k]; }),
+        [0, 1, 2].map(function (k) { return (lo[k] + hi[k]) / 2; }), lambert(c));
+      m.name = p.name;
+      g.add(m);
     }
-    return g;
-  }
-
-  /** The UAV in its body frame b (x forward, z down), relative to its centre of mass. */
-  function buildUav(su, color) {
-    const g = new THREE.Group();
-    const ref = su.reference_b, c = su.chord_m, span = su.span_m, L = su.fuselage_length_m;
-    const r = 0.045 * L;
-    const matBody = lambert(color);
-    // fuselage from 0.35 L ahead of the 25 % MAC point to 0.65 L behind it
-    const xNose = ref[0] + 0.35 * L, xTail = ref[0] - 0.65 * L;
-    const fus = new THREE.CylinderGeometry(0.8 * r, 0.3 * r, L, 16);
-    fus.rotateZ(-Math.PI / 2);  // cylinder axis y -> x (top, the wider end, to the nose)
-    const mFus = new THREE.Mesh(fus, matBody);
-    mFus.position.set((xNose + xTail) / 2, ref[1], ref[2]);
-    g.add(mFus);
-    const nose = new THREE.Mesh(new THREE.SphereGeometry(0.8 * r, 16, 10), matBody);
-    nose.position.set(xNose, ref[1], ref[2]);
-    g.add(nose);
-    // wing: chord c along x with its quarter chord at the reference point, just above the
-    // fuselage's axis (z down: above is negative z)
-    const tw = Math.max(0.008, 0.05 * c);
-    g.add(box([c, span, tw], [ref[0] - 0.25 * c, ref[1], ref[2] - 0.4 * r], matWing));
-    // tail: horizontal stabiliser and fin at the fuselage's end
-    const xt = xTail + 0.25 * c;
-    g.add(box([0.45 * c, 0.38 * span, tw], [xt, ref[1], ref[2]], matWing));
-    g.add(box([0.45 * c, tw, 0.16 * span], [xt, ref[1], ref[2] - 0.08 * span], matBody));
     return g;
   }
 
@@ -303,8 +270,8 @@
     lane.position.set(0, ep.laneY, 0);
     fRoot.add(lane);
     buildTrack(ep, lane);
-    ep.cart = buildCart(ep.scene.cart);
-    ep.uav = buildUav(ep.scene.uav, ep.color);
+    ep.cart = buildBody(ep.scene.parts, "cart", ep.color);
+    ep.uav = buildBody(ep.scene.parts, "uav", ep.color);
     lane.add(ep.cart, ep.uav);
     ep.arrows = { vel: arrow(0x1f77b4), bodyX: arrow(0xd62728), reaction: arrow(0x9400d3) };
     lane.add(ep.arrows.vel, ep.arrows.bodyX, ep.arrows.reaction);
@@ -728,6 +695,10 @@
       sampleTime: episodes[view.episode].ch.t[indices[view.episode]],
       cameraPosition: p.toArray(), cameraDirection: d.toArray(), frames: view.frames,
       reactionArrow: !!episodes[view.episode].reactionShown,
+      parts: episodes.map(function (e) {  // the part meshes drawn, per episode and body
+        return { cart: e.cart.children.map(function (m) { return m.name; }),
+          uav: e.uav.children.map(function (m) { return m.name; }) };
+      }),
       vr: view.vr, webgl2: !!(renderer && renderer.capabilities.isWebGL2),
     };
   }
