@@ -49,7 +49,14 @@ from typing import Any, Literal
 
 import numpy as np
 
-from envs.autopilot import GAINS, Approach, AutopilotConfig, check_settings, for_model
+from envs.autopilot import (
+    GAINS,
+    Approach,
+    AutopilotConfig,
+    check_settings,
+    default_settings,
+    for_model,
+)
 from envs.config import CONFIGS, ConfigError, build, field_range, read_yaml
 from envs.files import atomic_write
 from envs.physics import LauncherParams, PhysicsModel, uav_flight_state
@@ -567,7 +574,7 @@ def resolve_approaches(spec: str, params: LauncherParams, track: Track, pool_see
     check_spec(spec, V1_DIR)
     dt = float(SCREEN_DT_S if dt_s is None else dt_s)
     return _resolve_cached(spec, params, track, int(pool_seed), int(pool_size), dt,
-                           defaults or AutopilotConfig(),
+                           defaults or default_settings(),
                            distribution or load_approach_distribution(), contact == "platform")
 
 

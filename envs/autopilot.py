@@ -38,12 +38,13 @@ before the flare and the largest airspeed error, both while P is within
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 
-from envs.config import ConfigError, field_range
+from envs.config import ConfigError, field_range, task_defaults
 from envs.physics import kernel
 from envs.physics.actuators import AILERON, ELEVATOR, THRUST, KernelController
 from envs.physics.frames import quat_to_matrix
@@ -55,49 +56,55 @@ from envs.physics.stateful import Stateful
 class AutopilotConfig:
     """Gains and limits of the landing autopilot (per-copy overrides from scenarios)."""
 
-    flare_height_m: float = field_range(0.2, 10.0, default=1.5,
+    flare_height_m: float = field_range(0.2, 10.0,
                                         doc="height of P above the platform where the flare "
                                         "begins [m]")
-    touchdown_sink_mps: float = field_range(0.05, 2.0, default=0.3,
+    touchdown_sink_mps: float = field_range(0.05, 2.0,
                                             doc="target sink rate at touchdown [m/s]")
-    path_gain_ps: float = field_range(0.0, 5.0, default=1.0,
+    path_gain_ps: float = field_range(0.0, 5.0,
                                       doc="climb-rate command per metre of glide-path error")
-    climb_kp_radspm: float = field_range(0.0, 1.0, default=0.2,
+    climb_kp_radspm: float = field_range(0.0, 1.0,
                                          doc="pitch command per m/s of climb-rate error")
-    climb_ki_radpm: float = field_range(0.0, 2.0, default=0.15,
+    climb_ki_radpm: float = field_range(0.0, 2.0,
                                         doc="pitch command per metre of integrated error")
-    pitch_kp: float = field_range(0.0, 20.0, default=2.0,
+    pitch_kp: float = field_range(0.0, 20.0,
                                   doc="elevator per rad of pitch error [rad/rad]")
-    pitch_kd_s: float = field_range(0.0, 2.0, default=0.08,
+    pitch_kd_s: float = field_range(0.0, 2.0,
                                     doc="elevator per rad/s of pitch rate [rad s/rad]")
-    pitch_limit_rad: float = field_range(0.05, 0.8, default=0.35,
+    pitch_limit_rad: float = field_range(0.05, 0.8,
                                          doc="pitch command limit, either way [rad]")
-    airspeed_kp_Nspm: float = field_range(0.0, 50.0, default=2.0,
+    airspeed_kp_Nspm: float = field_range(0.0, 50.0,
                                           doc="thrust per m/s of airspeed error [N s/m]")
-    airspeed_ki_Npm: float = field_range(0.0, 50.0, default=1.0,
+    airspeed_ki_Npm: float = field_range(0.0, 50.0,
                                          doc="thrust per metre of integrated airspeed error")
-    lateral_omega_radps: float = field_range(0.1, 10.0, default=3.0,
+    lateral_omega_radps: float = field_range(0.1, 10.0,
                                              doc="natural frequency of the cross-track loop")
-    lateral_zeta: float = field_range(0.1, 3.0, default=1.0,
+    lateral_zeta: float = field_range(0.1, 3.0,
                                       doc="damping ratio of the cross-track loop")
-    bank_limit_rad: float = field_range(0.0, 0.8, default=0.4, doc="bank limit [rad]")
-    roll_kp: float = field_range(0.0, 20.0, default=3.0,
+    bank_limit_rad: float = field_range(0.0, 0.8, doc="bank limit [rad]")
+    roll_kp: float = field_range(0.0, 20.0,
                                  doc="aileron per rad of bank error [rad/rad]")
-    roll_kd_s: float = field_range(0.0, 2.0, default=0.06,
+    roll_kd_s: float = field_range(0.0, 2.0,
                                    doc="aileron per rad/s of roll rate [rad s/rad]")
-    wings_level_height_m: float = field_range(0.0, 10.0, default=0.5,
+    wings_level_height_m: float = field_range(0.0, 10.0,
                                               doc="height below which the bank limit narrows")
-    wings_level_bank_rad: float = field_range(0.0, 0.5, default=0.05,
+    wings_level_bank_rad: float = field_range(0.0, 0.5,
                                               doc="bank limit at touchdown [rad]")
-    rollout_elevator_rad: float = field_range(-0.8, 0.8, default=0.1,
+    rollout_elevator_rad: float = field_range(-0.8, 0.8,
                                               doc="elevator after touchdown: trailing edge "
                                               "down presses the UAV onto the platform [rad]")
-    error_window_m: float = field_range(0.0, 1000.0, default=20.0,
+    error_window_m: float = field_range(0.0, 1000.0,
                                         doc="height of P below which the tracking errors "
                                         "are recorded [m]")
 
 
 GAINS = tuple(f.name for f in fields(AutopilotConfig))
+
+
+@functools.cache
+def default_settings() -> AutopilotConfig:
+    """The settings of ``configs/tasks/landing-v1.yaml`` (their one source)."""
+    return task_defaults(AutopilotConfig, "landing-v1", "autopilot")
 
 
 @dataclass(frozen=True)
@@ -155,7 +162,7 @@ class Autopilot(KernelController, Stateful):
         self.g = float(g)
         self.active = np.zeros(n, dtype=bool)
         self.thrust0 = np.broadcast_to(np.asarray(thrust0, dtype=float), (n,)).copy()
-        defaults = AutopilotConfig()
+        defaults = default_settings()
         self.k = {name: np.full(n, float(getattr(defaults, name))) for name in GAINS}
         for name in ("aim_x", "glide", "airspeed", "sink", "theta0", "de0", "thrust_trim",
                      "tau", "h0"):
@@ -217,7 +224,7 @@ class Autopilot(KernelController, Stateful):
         """
         idx = np.atleast_1d(np.asarray(idx))
         check_settings(settings)
-        defaults = AutopilotConfig()
+        defaults = default_settings()
         for name in GAINS:
             self.k[name][idx] = settings.get(name, getattr(defaults, name))
         self.thrust0[idx] = thrust0

@@ -168,18 +168,36 @@ def as_dict(obj: Any) -> Any:
     return obj
 
 
-def load_config(cls: type, name: str, config: str | Path | dict[str, Any] | None) -> Any:
-    """The task config: ``configs/tasks/<name>.yaml`` with ``config`` merged over it.
-
-    ``config``: ``None``, a path to another YAML file (merged over the default), or a
-    mapping of overrides. Unknown keys fail.
-    """
+def _task_file(name: str) -> dict[str, Any]:
+    """``configs/tasks/<name>.yaml``, over the file it names as its ``base``."""
     data = read_yaml(CONFIGS / "tasks" / f"{name}.yaml")
     if "base" in data:  # a task file may name another as its base and override some keys
         base = data.pop("base")
         if base == name or not isinstance(base, str):
             raise ConfigError(f"configs/tasks/{name}.yaml: base = {base!r} is not allowed")
         data = merge(read_yaml(CONFIGS / "tasks" / f"{base}.yaml"), data)
+    return data
+
+
+def task_defaults(cls: type[T], name: str, key: str) -> T:
+    """Section ``key`` of the task file ``name`` as ``cls``.
+
+    The one source of those defaults for code that runs without a task (the autopilot's
+    settings, the track).
+    """
+    return build(cls, _task_file(name).get(key), f"{key}.")
+
+
+def load_config(cls: type, name: str, config: str | Path | dict[str, Any] | None) -> Any:
+    """The task config: ``configs/tasks/<name>.yaml`` with ``config`` merged over it.
+
+    The task files hold every setting: the config dataclasses declare types and ranges,
+    not values (a key missing from the merged mapping is refused as required).
+
+    ``config``: ``None``, a path to another YAML file (merged over the default), or a
+    mapping of overrides. Unknown keys fail.
+    """
+    data = _task_file(name)
     if config is not None:
         over = read_yaml(config) if isinstance(config, str | Path) else config
         if not isinstance(over, dict):

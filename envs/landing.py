@@ -19,7 +19,7 @@ the SB3 ``VecEnv`` of :mod:`envs.sb3`.
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
@@ -91,37 +91,37 @@ SHAPING_TERMS = ("align_position", "align_speed")
 class ControlConfig:
     """Action mapping and the inner speed loop."""
 
-    action_mode: Literal["speed", "force"] = "speed"
-    speed_range_mps: tuple[float, float] = field_range(-60.0, 60.0, default=(-10.0, 45.0))
-    kp_Nspm: float = field_range(0.0, 1e4, default=60.0)
-    ki_Npm: float = field_range(0.0, 1e4, default=30.0)
-    force_limit_N: float = field_range(1.0, 1e4, default=180.0)
+    action_mode: Literal["speed", "force"]
+    speed_range_mps: tuple[float, float] = field_range(-60.0, 60.0)
+    kp_Nspm: float = field_range(0.0, 1e4)
+    ki_Npm: float = field_range(0.0, 1e4)
+    force_limit_N: float = field_range(1.0, 1e4)
 
 
 @dataclass(frozen=True)
 class RewardConfig:
     """Weights of the reward terms (documented in :class:`LandingEnv`)."""
 
-    align_position: float = field_range(0.0, 1e3, default=1.0)
-    align_speed: float = field_range(0.0, 1e3, default=1.0)
-    align_height_m: float = field_range(0.01, 1e3, default=2.0)
-    gamma: float = field_range(0.0, 1.0, default=0.99)
-    force: float = field_range(0.0, 1e3, default=0.5)
-    peak_force: float = field_range(0.0, 1e3, default=10.0)
-    effort: float = field_range(0.0, 1e3, default=0.05)
-    time: float = field_range(0.0, 1e3, default=0.0)
-    capture: float = field_range(0.0, 1e4, default=10.0)
-    box_contact: float = field_range(0.0, 1e4, default=1.0)
-    success: float = field_range(0.0, 1e4, default=5.0)
-    failure: float = field_range(0.0, 1e4, default=10.0)
+    align_position: float = field_range(0.0, 1e3)
+    align_speed: float = field_range(0.0, 1e3)
+    align_height_m: float = field_range(0.01, 1e3)
+    gamma: float = field_range(0.0, 1.0)
+    force: float = field_range(0.0, 1e3)
+    peak_force: float = field_range(0.0, 1e3)
+    effort: float = field_range(0.0, 1e3)
+    time: float = field_range(0.0, 1e3)
+    capture: float = field_range(0.0, 1e4)
+    box_contact: float = field_range(0.0, 1e4)
+    success: float = field_range(0.0, 1e4)
+    failure: float = field_range(0.0, 1e4)
 
 
 @dataclass(frozen=True)
 class ObservationConfig:
     """Observation clipping and sensor noise."""
 
-    clip: float = field_range(1.0, 1e6, default=20.0)
-    noise_std: dict[str, float] = field(default_factory=dict)
+    clip: float = field_range(1.0, 1e6)
+    noise_std: dict[str, float]
 
     def __post_init__(self) -> None:
         bad = [k for k in self.noise_std if k not in OBS_NAMES]
@@ -138,34 +138,34 @@ class ObservationConfig:
 class PoolConfig:
     """The training distribution as a screened pool of draws."""
 
-    seed: int = field_range(0, 2**62, default=2026)
-    size: int = field_range(1, 10**6, default=2048)
+    seed: int = field_range(0, 2**62)
+    size: int = field_range(1, 10**6)
 
 
 @dataclass(frozen=True)
 class LandingConfig:
     """Everything the landing task needs besides the scenario."""
 
-    world: Literal["v0", "v1"] = "v0"
-    physics: str = "gabriel"
-    physics_dt_s: float = field_range(1e-5, 0.1, default=0.002)
-    control_period_s: float = field_range(1e-4, 1.0, default=0.02)
-    time_limit_s: float = field_range(0.1, 600.0, default=20.0)
-    success_speed_mps: float = field_range(0.0, 10.0, default=0.2)
-    motor_force_limit_N: float = field_range(1.0, 1e4, default=180.0)
-    box_contact_ends: Literal["before_capture", "always"] = "before_capture"
+    world: Literal["v0", "v1"]
+    physics: str
+    physics_dt_s: float = field_range(1e-5, 0.1)
+    control_period_s: float = field_range(1e-4, 1.0)
+    time_limit_s: float = field_range(0.1, 600.0)
+    success_speed_mps: float = field_range(0.0, 10.0)
+    motor_force_limit_N: float = field_range(1.0, 1e4)
+    box_contact_ends: Literal["before_capture", "always"]
     #: the catch: "point", the papers' capture spring at P (Landing-v0); "platform", the skid
     #: pads on the compliant platform with friction and a latch (Landing-v1)
-    contact: Literal["point", "platform"] = "point"
+    contact: Literal["point", "platform"]
     #: the UAV counts as upright while its tilt on the platform stays below this
-    upright_limit_rad: float = field_range(0.01, 3.2, default=0.5)
-    track: Track = field(default_factory=Track)
-    control: ControlConfig = field(default_factory=ControlConfig)
-    reward: RewardConfig = field(default_factory=RewardConfig)
-    observation: ObservationConfig = field(default_factory=ObservationConfig)
-    scenario_pool: PoolConfig = field(default_factory=PoolConfig)
-    #: Landing-v1: the autopilot's settings that scenarios do not override
-    autopilot: AutopilotConfig = field(default_factory=AutopilotConfig)
+    upright_limit_rad: float = field_range(0.01, 3.2)
+    track: Track
+    control: ControlConfig
+    reward: RewardConfig
+    observation: ObservationConfig
+    scenario_pool: PoolConfig
+    #: Landing-v1: the autopilot's settings that scenarios do not override (v0: none)
+    autopilot: AutopilotConfig | None
 
 
 class LandingTask(Task):
@@ -1108,7 +1108,7 @@ class LandingEnv(SingleEnv):
     - ``peak_force``: ``-w`` times the rise of the episode's peak capture force over the
       limit; over an episode it sums to ``-w peak / limit``: the peak weighted most;
     - ``effort``: ``-w (force / force limit)^2``: motor effort;
-    - ``time``: ``-w`` per second (0 by default);
+    - ``time``: ``-w`` per second;
     - ``capture`` (+w): once, at first contact inside the platform: the UAV is caught;
     - ``box_contact`` (-w): once, when a support box touches the rails (after capture this
       is usually a sink rate no cart motion can absorb, so it weighs little);
@@ -1124,7 +1124,8 @@ class LandingEnv(SingleEnv):
     Weights in ``configs/tasks/landing.yaml`` (``reward``).
 
     ## Starting State
-    The cart at rest at its equilibrium gap, 20 m from the track's beginning (the origin);
+    The cart at rest at its equilibrium gap, ``track.cart_start_m`` from the track's
+    beginning (the origin);
     the UAV from the scenario (``scenario=`` a name, a suite, ``random:SEED:N`` or
     ``default``, the training distribution of tasks.md section 4). With several scenarios a
     copy draws one per episode from its own stream (``options={"scenario_index": k}``
@@ -1134,12 +1135,12 @@ class LandingEnv(SingleEnv):
 
     ## Episode End
     Termination: success when the UAV is captured and both the cart's speed and the UAV's
-    speed relative to it are below ``success_speed_mps`` (0.2 m/s) with no failure on the
+    speed relative to it are below ``success_speed_mps`` with no failure on the
     way (``failure_reason``); failure when P passes the platform
     plane outside the platform (``missed_platform``), the UAV reaches the track
     (``hit_track``), a support box touches the rails (``box_contact``), the cart passes a
     track end (``track_end``) or the capture force exceeds the structural limit
-    (``structural_limit``). Truncation at ``time_limit_s`` (20 s). At the end ``info["metrics"]``
+    (``structural_limit``). Truncation at ``time_limit_s``. At the end ``info["metrics"]``
     holds the tasks.md section 5 metrics; the touchdown ones (``peak_reaction_force_N``,
     ``touchdown_*``, ``time_to_capture_s``) are NaN when the UAV was not caught, so that a
     miss never counts as a gentle landing in the statistics.

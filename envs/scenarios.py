@@ -128,11 +128,11 @@ class Distribution:
 class Track:
     """Track geometry shared by the scenarios (from the task config)."""
 
-    length_m: float = 250.0
-    cart_start_m: float = 20.0
-    start_margin_m: float = 10.0
-    end_margin_m: float = 40.0
-    lateral_limit_m: float = 0.15
+    length_m: float
+    cart_start_m: float
+    start_margin_m: float
+    end_margin_m: float
+    lateral_limit_m: float
 
     @property
     def begin_x(self) -> float:

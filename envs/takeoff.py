@@ -7,7 +7,7 @@ A contextual bandit: one decision per episode. One batched implementation
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -47,44 +47,44 @@ PAPER_CONTEXTS = np.array([[1.5, 0.0, 250.0, 60.0]] * 3)
 class ActionRanges:
     """What the actions in [-1, 1] map to."""
 
-    thrust_N: tuple[float, float] = field_range(0.0, 50.0, default=(0.0, 5.0))
-    pitch_rad: tuple[float, float] = field_range(-0.2, 0.3, default=(0.0, 0.08))
-    motor_force_N: tuple[float, float] = field_range(0.0, 1000.0, default=(20.0, 180.0))
+    thrust_N: tuple[float, float] = field_range(0.0, 50.0)
+    pitch_rad: tuple[float, float] = field_range(-0.2, 0.3)
+    motor_force_N: tuple[float, float] = field_range(0.0, 1000.0)
 
 
 @dataclass(frozen=True)
 class ContextRanges:
     """The context distribution (uniform)."""
 
-    uav_mass_kg: tuple[float, float] = field_range(0.5, 5.0, default=(1.3, 1.7))
-    wind_along_mps: tuple[float, float] = field_range(-15.0, 15.0, default=(-5.0, 5.0))
-    track_length_m: tuple[float, float] = field_range(1.0, 1000.0, default=(15.0, 120.0))
-    motor_force_limit_N: tuple[float, float] = field_range(1.0, 1000.0, default=(40.0, 180.0))
+    uav_mass_kg: tuple[float, float] = field_range(0.5, 5.0)
+    wind_along_mps: tuple[float, float] = field_range(-15.0, 15.0)
+    track_length_m: tuple[float, float] = field_range(1.0, 1000.0)
+    motor_force_limit_N: tuple[float, float] = field_range(1.0, 1000.0)
 
 
 @dataclass(frozen=True)
 class TakeoffReward:
     """Weights (documented in :class:`TakeoffEnv`)."""
 
-    run_length: float = field_range(0.0, 1e3, default=1.0)
-    load_factor: float = field_range(0.0, 1e3, default=0.5)
-    no_liftoff: float = field_range(0.0, 1e4, default=5.0)
-    sink: float = field_range(0.0, 1e4, default=2.0)
-    box_contact: float = field_range(0.0, 1e4, default=5.0)
+    run_length: float = field_range(0.0, 1e3)
+    load_factor: float = field_range(0.0, 1e3)
+    no_liftoff: float = field_range(0.0, 1e4)
+    sink: float = field_range(0.0, 1e4)
+    box_contact: float = field_range(0.0, 1e4)
 
 
 @dataclass(frozen=True)
 class TakeoffConfig:
     """Everything the take-off task needs besides the context source."""
 
-    physics: str = "gabriel"
-    physics_dt_s: float = field_range(1e-5, 0.1, default=0.002)
-    control_period_s: float = field_range(1e-4, 1.0, default=0.02)
-    after_liftoff_s: float = field_range(0.1, 30.0, default=2.0)
-    max_run_s: float = field_range(0.5, 120.0, default=12.0)
-    action: ActionRanges = field(default_factory=ActionRanges)
-    context: ContextRanges = field(default_factory=ContextRanges)
-    reward: TakeoffReward = field(default_factory=TakeoffReward)
+    physics: str
+    physics_dt_s: float = field_range(1e-5, 0.1)
+    control_period_s: float = field_range(1e-4, 1.0)
+    after_liftoff_s: float = field_range(0.1, 30.0)
+    max_run_s: float = field_range(0.5, 120.0)
+    action: ActionRanges
+    context: ContextRanges
+    reward: TakeoffReward
 
 
 class TakeoffTask(Task):

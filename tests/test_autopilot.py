@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+import typing
 import warnings
 
 import gymnasium
 import numpy as np
 import pytest
+import yaml
 
 import envs
 from envs.approaches import load_approach_distribution, resolve_approaches
-from envs.autopilot import AutopilotConfig, check_settings
-from envs.config import ConfigError
+from envs.autopilot import check_settings, default_settings
+from envs.config import CONFIGS, ConfigError, _task_file, build, task_defaults
 from envs.landing import LandingTask, decode
 from envs.physics import Phase, PhysicsModel, load_params
 from envs.physics.actuators import Actuators, neutral
@@ -19,6 +21,8 @@ from envs.physics.dynamics import uav_derivative
 from envs.physics.prediction import predict_touchdown
 from envs.physics.trim import TrimError, trim_glide
 from envs.scenarios import Track
+
+TRACK = task_defaults(Track, "landing", "track")
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore", UserWarning)
@@ -148,7 +152,7 @@ def test_trimmed_start_has_no_transient_in_calm_air():
 
 
 def test_autopilot_lands_at_its_target_sink_in_calm_air():
-    sset = resolve_approaches("random:5:24", FLIGHT, Track(), 0, 24,
+    sset = resolve_approaches("random:5:24", FLIGHT, TRACK, 0, 24,
                               distribution=_calm())
     task = LandingTask(24, sset, SMALL, version="v1")
     idx = np.arange(24)
@@ -234,16 +238,16 @@ def test_telemetry_delays_and_holds_what_the_cart_sees():
 
 @pytest.mark.slow
 def test_turbulence_follows_the_mean_wind():
-    sset = resolve_approaches("standard", FLIGHT, Track())
+    sset = resolve_approaches("standard", FLIGHT, TRACK)
     k = {n: i for i, n in enumerate(sset.names)}
     w = sset.wind_mps
     assert sset.w20_mps[k["headwind"]] == pytest.approx(np.hypot(*w[:2, k["headwind"]]))
     assert sset.w20_mps[k["crosswind"]] == pytest.approx(3.0)
     assert sset.w20_mps[k["gusty"]] == pytest.approx(30 * 0.514444)  # moderate, as v0's
     assert sset.w20_mps[k["nominal"]] == 0.0
-    severe = resolve_approaches("severe", FLIGHT, Track())
+    severe = resolve_approaches("severe", FLIGHT, TRACK)
     assert severe.w20_mps[0] == pytest.approx(45 * 0.514444)
-    pool = resolve_approaches("random:3:64", FLIGHT, Track(), 0, 64)
+    pool = resolve_approaches("random:3:64", FLIGHT, TRACK, 0, 64)
     speed = np.hypot(pool.wind_mps[0], pool.wind_mps[1])
     ratio = pool.w20_mps / speed
     assert np.all((ratio >= 1.0 - 1e-12) & (ratio <= 2.0 + 1e-12))  # gustiness 1-2
@@ -303,19 +307,43 @@ def test_bad_autopilot_and_scenario_input_names_the_field(tmp_path, monkeypatch)
     ap._resolve_cached.cache_clear()
     with pytest.raises(ConfigError, match=r"flare_height_m = 3\.0 is not allowed: must be "
                                           r"below the start height"):
-        resolve_approaches("high", FLIGHT, Track())
+        resolve_approaches("high", FLIGHT, TRACK)
     with pytest.raises(ConfigError, match=r"telemetry\.latency_s = -0\.05 is not allowed"):
-        resolve_approaches("late", FLIGHT, Track())
+        resolve_approaches("late", FLIGHT, TRACK)
     with pytest.raises(ConfigError, match=r"autopilot\.touchdown_sink_mps = 0\.0 is not "
                                           "allowed"):
-        resolve_approaches("sink", FLIGHT, Track())
+        resolve_approaches("sink", FLIGHT, TRACK)
     assert sc.named_scenarios(folder) == ["high", "late", "sink"]
     ap._resolve_cached.cache_clear()
 
 
-def test_autopilot_config_defaults_match_the_task_file():
-    t = LandingTask(1, "nominal", version="v1")
-    assert t.cfg.autopilot == AutopilotConfig()
+def test_task_settings_have_one_source_the_task_files():
+    """The config dataclasses declare types and ranges, no values: a key missing from the
+    task file is refused, and code without a task reads the file's values."""
+    import dataclasses
+
+    from envs.landing import LandingConfig
+    from envs.takeoff import TakeoffConfig
+
+    def fields_of(cls):
+        for f in dataclasses.fields(cls):
+            yield cls, f
+            tp = typing.get_type_hints(cls)[f.name]
+            for arg in (tp, *typing.get_args(tp)):
+                if dataclasses.is_dataclass(arg):
+                    yield from fields_of(arg)
+
+    with_default = [f"{c.__name__}.{f.name}" for c, f in
+                    (*fields_of(LandingConfig), *fields_of(TakeoffConfig))
+                    if f.default is not dataclasses.MISSING
+                    or f.default_factory is not dataclasses.MISSING]
+    assert with_default == []
+    assert LandingTask(1, "nominal", version="v1").cfg.autopilot == default_settings()
+    assert LandingTask(1, "nominal").cfg.track == TRACK
+    assert TRACK.length_m == yaml.safe_load(
+        (CONFIGS / "tasks" / "landing.yaml").read_text())["track"]["length_m"]
+    with pytest.raises(ConfigError, match=r"config key 'autopilot.flare_height_m' is required"):
+        build(LandingConfig, {**_task_file("landing-v1"), "autopilot": {}})
 
 
 def test_predicted_touchdown_with_the_autopilot_matches_the_episode():

@@ -12,7 +12,7 @@ from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import envs
-from envs.config import ConfigError, build
+from envs.config import ConfigError, build, task_defaults
 from envs.landing import (
     FAILURES,
     METRICS,
@@ -51,7 +51,7 @@ def intercept(obs):
     t_td = np.clip(o["rel_z_m"] / np.maximum(-o["rel_vz_mps"], 0.2), 0.05, 30.0)
     vcmd = np.where(o["contact"] > 0.5, 0.0, o["cart_speed_mps"] + o["rel_vx_mps"]
                     + o["rel_x_m"] / np.maximum(0.3 * t_td, 0.15))
-    return speed_action(vcmd, ControlConfig())
+    return speed_action(vcmd, task_defaults(ControlConfig, "landing", "control"))
 
 
 # ---- registration and checkers -----------------------------------------------------------

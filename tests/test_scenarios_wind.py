@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from envs import rng as R
-from envs.config import ConfigError
+from envs.config import ConfigError, task_defaults
 from envs.physics import load_params, uav_flight_state
 from envs.physics.prediction import predict_touchdown
 from envs.scenarios import (
@@ -21,6 +21,8 @@ from envs.scenarios import (
     suites,
 )
 from envs.wind import DrydenBatch, dryden_parameters
+
+TRACK = task_defaults(Track, "landing", "track")
 
 
 @pytest.fixture(scope="module")
@@ -37,9 +39,9 @@ def test_named_scenarios_and_suites(params):
         assert required in names
     assert sorted(suites()["standard"]) == sorted(names)
     assert suites()["paper"] == ["paper-landing"]
-    s = resolve("standard", params, Track())
+    s = resolve("standard", params, TRACK)
     assert s.names == tuple(suites()["standard"])
-    assert Track().usable(s.touchdown_x_m, s.touchdown_y_m).all()
+    assert TRACK.usable(s.touchdown_x_m, s.touchdown_y_m).all()
     k = s.names.index
     assert s.wind_mps[0, k("headwind")] == -3.0 and s.wind_mps[0, k("tailwind")] == 3.0
     assert s.w20_mps[k("gusty")] > 0 and s.w20_mps[k("nominal")] == 0
@@ -52,9 +54,9 @@ def test_named_scenarios_and_suites(params):
 
 
 def test_random_draws_are_seeded_screened_and_within_the_ranges(params):
-    a = resolve("random:7:40", params, Track())
-    b = resolve("random:7:40", params, Track())
-    c = resolve("random:8:40", params, Track())
+    a = resolve("random:7:40", params, TRACK)
+    b = resolve("random:7:40", params, TRACK)
+    c = resolve("random:8:40", params, TRACK)
     assert len(a) == 40 and a.names[0] == "random:7:40#0"
     assert np.array_equal(a.uav["altitude_m"], b.uav["altitude_m"])
     assert not np.array_equal(a.uav["altitude_m"], c.uav["altitude_m"])
@@ -64,7 +66,7 @@ def test_random_draws_are_seeded_screened_and_within_the_ranges(params):
         lo, hi = getattr(dist, f)
         assert np.all((a.uav[f] >= lo) & (a.uav[f] <= hi)), f
     assert set(np.unique(a.w20_mps)) <= {0.0, 15 * 0.514444}
-    track = Track()
+    track = TRACK
     assert track.usable(a.touchdown_x_m, a.touchdown_y_m).all()
     # the screening's coarse flight agrees with the simulator's own step
     u = a.uav
@@ -82,10 +84,10 @@ def test_screening_cache_round_trip(params, tmp_path, monkeypatch):
     from envs import scenarios
 
     scenarios._resolve_cached.cache_clear()
-    a = resolve("random:3:12", params, Track())
+    a = resolve("random:3:12", params, TRACK)
     assert len(list(tmp_path.glob("draws-*.npz"))) == 1
     scenarios._resolve_cached.cache_clear()
-    b = resolve("random:3:12", params, Track())
+    b = resolve("random:3:12", params, TRACK)
     assert a.names == b.names
     for f in a.uav:
         assert np.array_equal(a.uav[f], b.uav[f])
@@ -95,7 +97,7 @@ def test_screening_cache_round_trip(params, tmp_path, monkeypatch):
 def test_bad_specs(params):
     for bad in ("random:1", "random:-1:5", "random:1:0", "no-such-case"):
         with pytest.raises(ConfigError, match="is not allowed"):
-            resolve(bad, params, Track())
+            resolve(bad, params, TRACK)
 
 
 # ---- random streams ----------------------------------------------------------------------

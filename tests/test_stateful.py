@@ -60,7 +60,8 @@ def differences(a, b):
             return (isinstance(x, np.ndarray) and isinstance(y, np.ndarray) and x.shape == y.shape
                     and np.array_equal(x, y, equal_nan=x.dtype.kind in "fc"))
         return x == y or (x != x and y != y)
-    return sorted(k for k in a.keys() | b.keys() if k not in a or k not in b or not same(a[k], b[k]))
+    return sorted(k for k in a.keys() | b.keys()
+                  if k not in a or k not in b or not same(a[k], b[k]))
 
 
 def actions(task, k):

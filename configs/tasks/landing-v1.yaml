@@ -7,7 +7,6 @@ world: v1
 physics: gabriel-flight       # gabriel with the UAV's induced drag (configs/physics/gabriel-flight.yaml)
 time_limit_s: 30.0            # approaches last up to about 20 s (a slow UAV into a headwind)
 contact: platform             # the skid pads on the compliant platform, friction, latch (docs/model.md)
-upright_limit_rad: 0.5        # success needs the UAV's tilt on the platform below this (a nose-high touchdown reaches 0.33)
 
 autopilot:                    # envs.autopilot.AutopilotConfig; scenarios override per approach
   flare_height_m: 1.5         # where the exponential flare begins (height of P above the platform)

@@ -1,11 +1,15 @@
 # MagLaunch/Landing-v0 task settings (tasks.md section 1). Every weight is documented in
 # envs/landing.py (LandingEnv's docstring); environment kwargs `config={...}` override keys.
+world: v0                     # Landing-v0 (landing-v1.yaml: v1)
 physics: gabriel              # parameter set of envs.physics
 physics_dt_s: 0.002           # RK4 step
 control_period_s: 0.02        # 50 Hz: 10 physics steps per action
 time_limit_s: 20.0            # truncation
 success_speed_mps: 0.2        # captured and the cart below this speed: the episode ends (success unless a failure occurred)
 box_contact_ends: before_capture  # a box touching the rails ends the episode before capture; after capture it is recorded (failure) and the landing runs on ("always": it ends then too)
+contact: point                # the catch: the papers' capture spring-damper at P (v1: the platform contact)
+upright_limit_rad: 0.5        # with the platform contact, success needs the UAV's tilt on the platform below this (a nose-high touchdown reaches 0.33)
+autopilot: null               # Landing-v1: the UAV's autopilot settings (landing-v1.yaml); v0's UAV flies fixed controls
 
 track:
   length_m: 250.0
