@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from envs.landing import LandingConfig, decode, speed_action
+from envs.physics.state import CART_VX, CART_X
 from envs.physics.stateful import Stateful
 
 
@@ -381,8 +382,8 @@ class Oracle(Intercept):
     def command(self, o: dict[str, np.ndarray], captured: np.ndarray) -> np.ndarray:
         y = self.task.sim.state
         e, de, a_t, t_go = self.estimate(o)
-        v = self.guide(e, de, a_t, t_go, y[0], y[7])
-        o = dict(o, cart_speed_mps=y[7], track_left_m=self.cfg.track.end_x - y[0])
+        v = self.guide(e, de, a_t, t_go, y[CART_X], y[CART_VX])
+        o = dict(o, cart_speed_mps=y[CART_VX], track_left_m=self.cfg.track.end_x - y[CART_X])
         return np.where(captured, self.brake_to_track(o), v)
 
 

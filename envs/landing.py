@@ -45,6 +45,7 @@ from envs.physics import quantities as qty
 from envs.physics.frames import quat_to_matrix
 from envs.physics.kernel import CAPTURED, jit
 from envs.physics.prediction import UavFlight
+from envs.physics.state import CART_VX, CART_VY, CART_VZ, CART_X, UAV, UAV_Q, UAV_VEL, UAV_VX, UAV_Z
 from envs.scenarios import ScenarioSet, Track, resolve
 from envs.scene import scene_description
 from envs.task import RENDER_MODES, Task
@@ -334,18 +335,18 @@ class LandingTask(Task):
                                  f"the track [{tr.begin_x}, {tr.end_x}] m")
         y = rest_state(sub, 0.0 if cart_x is None else cart_x, loaded=False)
         wind = sc.wind_mps[:, pick]
-        y[13:] = uav_flight_state(u["altitude_m"], u["airspeed_mps"], u["flight_path_rad"],
+        y[UAV] = uav_flight_state(u["altitude_m"], u["airspeed_mps"], u["flight_path_rad"],
                                   u["pitch_rad"], u["ahead_m"], u["lateral_m"],
                                   u["heading_rad"], wind)
         if flying is not None and flying.any():
-            y[13:, flying] = sc.uav_rows[:, pick[flying]]
+            y[UAV, flying] = sc.uav_rows[:, pick[flying]]
         sim.set_state(y, Phase.FREE, idx)
         if flying is not None:
             self._reset_autopilot(idx, pick, flying, u["thrust_N"])
-        self._uav0[:, idx] = y[13:]
+        self._uav0[:, idx] = y[UAV]
         alt0, speed0 = u["altitude_m"], u["airspeed_mps"]
         if flying is not None:
-            alt0 = np.where(flying, -y[15], alt0)
+            alt0 = np.where(flying, -y[UAV_Z], alt0)
             speed0 = np.where(flying, sc.airspeed_mps[pick], speed0)
         self._dryden_init[:, idx] = (alt0, speed0)
         self.dryden.reset(idx, rngs.derive(keys, 3), sc.w20_mps[pick], alt0, speed0)
@@ -413,7 +414,7 @@ class LandingTask(Task):
             return a * c.force_limit_N
         lo, hi = c.speed_range_mps
         v_cmd = lo + 0.5 * (a + 1.0) * (hi - lo)
-        err = v_cmd - self.sim.state[7]
+        err = v_cmd - self.sim.state[CART_VX]
         force = c.kp_Nspm * err + c.ki_Npm * self.integral
         # integrate unless saturated and pushing further into saturation (anti-windup)
         sat = np.abs(force) >= c.force_limit_N
@@ -429,10 +430,10 @@ class LandingTask(Task):
         force = self.motor_command(a)
         sim = self.sim
         y = sim.state
-        height = -y[15]
-        airspeed = np.sqrt(y[20] ** 2 + y[21] ** 2 + y[22] ** 2)
+        height = -y[UAV_Z]
+        airspeed = qty.uav_speed_mps(y)  # ground speed: the gust filters' scale
         wind = self.scenarios.wind_mps[:, self.scenario_idx] + self.dryden.gust(height, airspeed)
-        v_before = y[7].copy()
+        v_before = y[CART_VX].copy()
         sim.step(force, wind, substeps=self.substeps, controls=self.autopilot)
         self.dryden.step(self.dt, height, airspeed)
         self._wind = wind
@@ -457,8 +458,8 @@ class LandingTask(Task):
         y = sim.state
         ev = sim.events
         # episode bookkeeping
-        self.energy += np.abs(force) * 0.5 * np.abs(v_before + y[7]) * self.dt
-        self.max_track = np.maximum(self.max_track, np.abs(y[0]))
+        self.energy += np.abs(force) * 0.5 * np.abs(v_before + y[CART_VX]) * self.dt
+        self.max_track = np.maximum(self.max_track, np.abs(y[CART_X]))
         self.last_force = force
         raw = self._raw_obs(None)
         self.max_cart_pitch = np.maximum(self.max_cart_pitch, np.abs(raw[11]))
@@ -469,9 +470,9 @@ class LandingTask(Task):
         checks: tuple[np.ndarray, ...] = (
             ~np.isnan(ev.miss_time_s),
             # Landing-v1 has the ground: a UAV that leaves the platform falls to it (crashed)
-            ~captured & (self._p_height_above_rails() <= 0.0) & (self.version == "v0"),
+            ~captured & (qty.contact_height_m(y, self.sim.model) <= 0.0) & (self.version == "v0"),
             box,
-            (y[0] > self.cfg.track.end_x) | (y[0] < self.cfg.track.begin_x),
+            (y[CART_X] > self.cfg.track.end_x) | (y[CART_X] < self.cfg.track.begin_x),
             ev.peak_reaction_force_N > self.params.reaction.structural_limit_N,
         )
         if self.version == "v1":
@@ -494,8 +495,8 @@ class LandingTask(Task):
         ends = ((fail >= 0) & ~runs_on) | off_track
         # at rest: the cart, and the UAV on it (not still sliding in over the capture spring;
         # on the platform: latched)
-        stopped = captured & (np.abs(y[7]) < self.cfg.success_speed_mps) & (
-            np.abs(y[20] - y[7]) < self.cfg.success_speed_mps)
+        stopped = captured & (np.abs(y[CART_VX]) < self.cfg.success_speed_mps) & (
+            np.abs(y[UAV_VX] - y[CART_VX]) < self.cfg.success_speed_mps)
         if self.version == "v1":
             stopped &= sim.modes.latched
         success = stopped & (self.failure < 0)
@@ -591,12 +592,6 @@ class LandingTask(Task):
         return np.where(pre, phi_p, 0.0), np.where(pre, phi_v, 0.0)
 
     # ---- observations ---------------------------------------------------------------------
-    def _p_height_above_rails(self) -> np.ndarray:
-        y = self.sim.state
-        r_b = quat_to_matrix((y[16], y[17], y[18], y[19]))
-        c = self.sim.model.contact_rel
-        return -(y[15] + r_b[6] * c[0] + r_b[7] * c[1] + r_b[8] * c[2])
-
     def _uav_sample(self, idx: Any) -> np.ndarray:
         """The UAV's own quantities :data:`UAV_SAMPLE`, true values, ``(10, len(idx))``.
 
@@ -615,15 +610,14 @@ class LandingTask(Task):
         r_b = qty.uav_matrix(y)
         c = model.contact_rel
         wind = self._wind if idx is None else self.scenarios.wind_mps[:, self.scenario_idx[idx]]
-        va = [y[20 + i] - wind[i] for i in range(3)]
+        va = [y[UAV_VX + i] - wind[i] for i in range(3)]
         u_b = r_b[0] * va[0] + r_b[3] * va[1] + r_b[6] * va[2]
         w_b = r_b[2] * va[0] + r_b[5] * va[1] + r_b[8] * va[2]
         out = np.empty((len(UAV_SAMPLE), y.shape[1]))
-        for i in range(3):
-            out[i] = y[13 + i] + r_b[3 * i] * c[0] + r_b[3 * i + 1] * c[1] + r_b[3 * i + 2] * c[2]
-        out[3:6] = y[20:23]
+        out[0:3] = qty.point_f(y[UAV], c, r_b)
+        out[3:6] = y[UAV_VEL]
         out[6] = -np.arcsin(np.clip(r_b[6], -1.0, 1.0))
-        out[7] = y[24]
+        out[7] = y[UAV_Q]
         out[8] = np.sqrt(va[0] ** 2 + va[1] ** 2 + va[2] ** 2)
         out[9] = np.arctan2(w_b, u_b)
         return out
@@ -657,15 +651,15 @@ class LandingTask(Task):
         out[0] = uav[0] - plat[0]
         out[1] = uav[1] - plat[1]
         out[2] = -(uav[2] - plat[2])  # height of P above the platform (up positive)
-        out[3] = uav[3] - y[7]
-        out[4] = uav[4] - y[8]
-        out[5] = -(uav[5] - y[9])  # climb rate relative to the cart
+        out[3] = uav[3] - y[CART_VX]
+        out[4] = uav[4] - y[CART_VY]
+        out[5] = -(uav[5] - y[CART_VZ])  # climb rate relative to the cart
         out[6:10] = uav[6:10]
-        out[10] = y[7]
+        out[10] = y[CART_VX]
         out[11] = -np.arcsin(np.clip(r_s[6], -1.0, 1.0))
         out[12] = gaps.min(axis=0)
         out[13] = (sim.phase if idx is None else sim.phase[idx]) == Phase.CAPTURED
-        out[14] = self.cfg.track.end_x - y[0]
+        out[14] = self.cfg.track.end_x - y[CART_X]
         if self.telemetry is not None:
             age = self.telemetry.age_s if idx is None else self.telemetry.age_s[idx]
             out[15] = 0.0 if true else age
@@ -746,13 +740,11 @@ class LandingTask(Task):
 
         def p_state(s: np.ndarray) -> tuple[Any, Any]:
             r_b = quat_to_matrix((s[3], s[4], s[5], s[6]))
-            x = s[0] + r_b[0] * c[0] + r_b[1] * c[1] + r_b[2] * c[2]
+            p = qty.point_f(s, c, r_b)
             if skids is None:  # P reaches the platform plane
-                h = -(s[2] + r_b[6] * c[0] + r_b[7] * c[1] + r_b[8] * c[2]) - plane
-            else:  # the lowest skid pad touches first
-                z = s[2] + r_b[6] * skids[0] + r_b[7] * skids[1] + r_b[8] * skids[2]
-                h = -z.max(axis=0) - plane
-            return x, h
+                return p[0], -p[2] - plane
+            z = s[2] + r_b[6] * skids[0] + r_b[7] * skids[1] + r_b[8] * skids[2]  # lowest skid
+            return p[0], -z.max(axis=0) - plane
 
         res = {key: np.full(k, np.nan) for key in (
             "time_s", "x_m", "y_m", "vx_mps", "sink_mps", "p_y_m", "p_sink_mps", "bank_rad",
@@ -777,8 +769,7 @@ class LandingTask(Task):
             """Copies ``hit`` met the plane a fraction ``f`` into the step from ``a`` to ``b``."""
             ra, rb = quat_to_matrix((a[3], a[4], a[5], a[6])), quat_to_matrix((b[3], b[4], b[5],
                                                                                 b[6]))
-            xa = a[0] + ra[0] * c[0] + ra[1] * c[1] + ra[2] * c[2]
-            xb = b[0] + rb[0] * c[0] + rb[1] * c[1] + rb[2] * c[2]
+            xa, xb = qty.point_f(a, c, ra)[0], qty.point_f(b, c, rb)[0]
             res["time_s"][hit] = t0 + f * dt
             res["x_m"][hit] = xa + f * (xb - xa)
             res["y_m"][hit] = a[1] + f * (b[1] - a[1])
@@ -786,7 +777,7 @@ class LandingTask(Task):
             res["sink_mps"][hit] = a[9] + f * (b[9] - a[9])
             ye = a + f * (b - a)
             r_e = quat_to_matrix((ye[3], ye[4], ye[5], ye[6]))
-            res["p_y_m"][hit] = ye[1] + r_e[3] * c[0] + r_e[4] * c[1] + r_e[5] * c[2]
+            res["p_y_m"][hit] = qty.point_f(ye, c, r_e)[1]
             res["p_sink_mps"][hit] = qty.point_velocity_f(ye, c)[2]
             res["bank_rad"][hit] = np.arctan2(r_e[7], r_e[8])
             res["pitch_rad"][hit] = -np.arcsin(np.clip(r_e[6], -1.0, 1.0))

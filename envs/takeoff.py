@@ -27,6 +27,7 @@ from envs.config import (
 from envs.faces import BatchVectorEnv, SingleEnv, check_actions
 from envs.physics import LauncherSim, Phase, load_params, rest_state
 from envs.physics import quantities as qty
+from envs.physics.state import CART_VX, CART_X, UAV_VEL
 from envs.scene import scene_description
 from envs.task import RENDER_MODES, Task
 
@@ -248,18 +249,18 @@ class TakeoffTask(Task):
         h_lo = np.full(n, np.nan)
         min_h = np.full(n, np.inf)
         min_clear = np.full(n, np.inf)
-        v_prev = sim.state[20:23].copy()
+        v_prev = sim.state[UAV_VEL].copy()
         t_end = cfg.max_run_s + cfg.after_liftoff_s
         while active.any() and sim.t[0] < t_end:
             attached = sim.phase == Phase.ATTACHED
             motor = np.where(attached, settings["motor_force_N"],
-                             -limit * np.clip(sim.state[7] / 0.5, -1.0, 1.0))
+                             -limit * np.clip(sim.state[CART_VX] / 0.5, -1.0, 1.0))
             sim.step(motor, wind, substeps=chunk)
             if rec is not None:
                 rec.sample(motor, acts, wind)
             y = sim.state
-            acc = (y[20:23] - v_prev) / dt
-            v_prev = y[20:23].copy()
+            acc = (y[UAV_VEL] - v_prev) / dt
+            v_prev = y[UAV_VEL].copy()
             load = np.sqrt(acc[0] ** 2 + acc[1] ** 2 + (acc[2] - g) ** 2) / g
             peak_n = np.where(active, np.maximum(peak_n, load), peak_n)
             lifted = ~np.isnan(ev.liftoff_time_s)
@@ -268,9 +269,9 @@ class TakeoffTask(Task):
             h_lo = np.where(first, h, h_lo)
             after = lifted & active
             min_h = np.where(after, np.minimum(min_h, h), min_h)
-            p_alt = self._p_altitude(y)
+            p_alt = qty.contact_height_m(y, sim.model)
             min_clear = np.where(after, np.minimum(min_clear, p_alt), min_clear)
-            no_lift |= active & ~lifted & ((y[0] >= track) | (sim.t >= cfg.max_run_s))
+            no_lift |= active & ~lifted & ((y[CART_X] >= track) | (sim.t >= cfg.max_run_s))
             active &= ~no_lift
             active &= ~(lifted & (sim.t >= ev.liftoff_time_s + cfg.after_liftoff_s))
         lifted = ~np.isnan(ev.liftoff_time_s) & ~no_lift
@@ -294,12 +295,6 @@ class TakeoffTask(Task):
             "box_contact": box,
             **{k: v.copy() for k, v in settings.items()},
         }
-
-    def _p_altitude(self, y: np.ndarray) -> np.ndarray:
-        """Height of the UAV's contact point above the rails."""
-        r_b = qty.uav_matrix(y)
-        c = self.sim.model.contact_rel
-        return -(y[15] + r_b[6] * c[0] + r_b[7] * c[1] + r_b[8] * c[2])
 
     def episode_metrics(self, idx: np.ndarray) -> dict[str, np.ndarray]:
         """Take-off metrics of copies ``idx`` after their (one-step) episode."""

@@ -44,6 +44,7 @@ import numpy as np
 from envs.physics import LauncherSim, Phase, kernel, load_params, rest_state, uav_flight_state
 from envs.physics.prediction import predict_touchdown
 from envs.physics.reference import simulate_reference
+from envs.physics.state import CART_Z, UAV
 from envs.registry import LANDING_V1
 from evaluation.io import write_json
 
@@ -63,14 +64,14 @@ def landing_batch(n: int, seed: int = 0) -> tuple[LauncherSim, np.ndarray]:
     speed = rng.uniform(18.0, 27.0, n)
     gamma = rng.uniform(-0.08, -0.03, n)
     tau = rng.uniform(0.1, 1.0, n)  # time to touchdown (straight-line estimate)
-    plane = float(-sim.model.platform_z - y[2, 0]) + 0.04
+    plane = float(-sim.model.platform_z - y[CART_Z, 0]) + 0.04
     alt = plane + speed * np.sin(-gamma) * tau
     x0 = -speed * np.cos(gamma) * tau
     uav = uav_flight_state(alt, speed, gamma, gamma + rng.uniform(0.0, 0.03, n), x0,
                            rng.uniform(-0.03, 0.03, n))
     pred = predict_touchdown(sim.model.params, uav, t_max_s=1.5)
     uav[0] -= np.where(pred.reached, pred.x_m, 0.0)  # touch down on the cart centre
-    y[13:] = uav
+    y[UAV] = uav
     sim.set_state(y, Phase.FREE)
     return sim, y
 

@@ -76,3 +76,24 @@ def test_rotate_transpose_inverts_and_cross_is_right_handed():
     assert F.cross((1, 0, 0), (0, 1, 0)) == (0, 0, 1)
     with pytest.raises(ValueError, match="axis = 'w'"):
         F.axis_rotation("w", 0.1)
+
+
+def test_a_body_point_and_the_contact_height_follow_the_attitude():
+    """P = x + R c: level, P sits at the CoM plus c (z down); pitched nose up by theta, a
+    point ahead of the CoM rises by sin(theta) times its distance."""
+    from envs.physics import PhysicsModel, load_params
+    from envs.physics import quantities as qty
+    from envs.physics.state import NX, UAV, UAV_QUAT, UAV_X, UAV_Z
+
+    model = PhysicsModel(load_params("gabriel").batch(2))
+    theta = np.array([0.0, 0.3])
+    y = np.zeros((NX, 2))
+    y[UAV_X], y[UAV_Z] = 5.0, -2.0  # 2 m above the rails
+    y[UAV_QUAT] = np.array([F.quat_from_euler(0.0, th, 0.0) for th in theta]).T
+    c = model.contact_rel
+    p = np.array(qty.point_f(y[UAV], c))
+    np.testing.assert_allclose(p[:, 0], [5.0 + c[0], c[1], -2.0 + c[2]], atol=1e-15)
+    ahead = np.array(qty.point_f(y[UAV], (1.0, 0.0, 0.0)))
+    np.testing.assert_allclose(ahead[2], -2.0 - np.sin(theta), atol=1e-15)
+    np.testing.assert_allclose(ahead[0], 5.0 + np.cos(theta), atol=1e-15)
+    np.testing.assert_array_equal(qty.contact_height_m(y, model), -p[2])

@@ -222,6 +222,23 @@ def mechanical_energy_J(y: np.ndarray, model: PhysicsModel, modes: Any) -> Any:
     return ke + pe
 
 
+def point_f(uav: np.ndarray, arm_b: Vec, r_b: Any = None) -> Vec:
+    """Position in ``f`` of the UAV's point at ``arm_b`` (body frame, from the CoM).
+
+    From the UAV rows ``(13, N)`` alone (``y[UAV]`` of a full state): ``x + R arm``, each
+    component summed left to right (the compiled path's order).
+    """
+    r = quat_to_matrix(tuple(uav[3:7])) if r_b is None else r_b
+    c = arm_b
+    return tuple(uav[i] + r[3 * i] * c[0] + r[3 * i + 1] * c[1] + r[3 * i + 2] * c[2]
+                 for i in range(3))  # type: ignore[return-value]
+
+
+def contact_height_m(y: np.ndarray, model: PhysicsModel) -> Any:
+    """Height of the UAV's contact point P above the rails."""
+    return -point_f(y[13:], model.contact_rel)[2]
+
+
 def point_velocity_f(uav: np.ndarray, arm_b: Vec) -> Vec:
     """Velocity in ``f`` of the UAV's point at ``arm_b`` (body frame, from the CoM).
 

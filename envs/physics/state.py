@@ -36,6 +36,12 @@ UAV_VEL = slice(20, 23)
 UAV_OMEGA = slice(23, 26)
 CART = slice(0, 13)
 UAV = slice(13, 26)
+#: single rows: the centres of mass' positions and velocities in ``f``, the UAV's body rates
+CART_X, CART_Y, CART_Z = 0, 1, 2
+CART_VX, CART_VY, CART_VZ = 7, 8, 9
+UAV_X, UAV_Y, UAV_Z = 13, 14, 15
+UAV_VX, UAV_VY, UAV_VZ = 20, 21, 22
+UAV_P, UAV_Q, UAV_R = 23, 24, 25
 QUATERNIONS = (CART_QUAT, UAV_QUAT)
 
 
