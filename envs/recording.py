@@ -6,7 +6,8 @@ no loop over copies) and cuts the rows into per-copy episodes at
 :meth:`~TrajectoryRecorder.start`. :func:`save_trajectory` / :func:`load_trajectory` write and
 read one episode in the documented format of ``docs/replay.md`` (format
 ``maglaunch.trajectory`` version 1). The tasks carry an optional ``recorder`` attribute;
-``evaluation.evaluate --record`` and ``evaluation.reproduce_paper --record`` use it.
+``evaluation.evaluate --record`` and ``evaluation.reproduce_paper --record`` use it. It is
+the one recording: the papers' CSV histories and the evaluation's plots read it too.
 """
 
 from __future__ import annotations
@@ -49,17 +50,10 @@ _STATE_CHANNELS = ("cart_pos_f", "cart_quat", "cart_vel_f", "cart_omega_s",
                    "uav_pos_f", "uav_quat", "uav_vel_f", "uav_omega_b")
 
 
-def _layout() -> dict[str, slice]:
-    out, i = {}, 0
-    for name, (w, _) in CHANNELS.items():
-        out[name] = slice(i, i + w)
-        i += w
-    return out
-
-
-_ROWS = _layout()
+_ENDS = np.cumsum([w for w, _ in CHANNELS.values()]).tolist()
+_ROWS = {name: slice(e - w, e) for (name, (w, _)), e in zip(CHANNELS.items(), _ENDS, strict=True)}
 _STATE_ROWS = slice(_ROWS[_STATE_CHANNELS[0]].start, _ROWS[_STATE_CHANNELS[-1]].stop)
-_WIDTH = sum(w for w, _ in CHANNELS.values())
+_WIDTH = _ENDS[-1]
 
 
 class TrajectoryFormatError(ValueError):
@@ -169,7 +163,7 @@ class TrajectoryRecorder:
         row[_ROWS["t"]] = sim.t
         row[_STATE_ROWS] = y  # the state channels follow the state's own row layout
         row[_ROWS["phase"]] = sim.phase
-        row[_ROWS["reaction_force_f"]] = self._reaction(wind_f)
+        row[_ROWS["reaction_force_f"]] = reaction_force_f(sim, wind_f, self._aux, self._dy)
         gaps = qty.support_gaps_m(y, m)
         row[_ROWS["box_gaps_m"]] = gaps
         ref = qty.uav_reference_f(y, m)
@@ -187,9 +181,6 @@ class TrajectoryRecorder:
         if k:
             row[_WIDTH:] = np.nan if actions is None else np.asarray(actions, float).reshape(n, k).T
         return row
-
-    def _reaction(self, wind_f: Any) -> np.ndarray:
-        return reaction_force_f(self.sim, wind_f, self._aux, self._dy)
 
     def _index(self, idx: Any) -> np.ndarray:
         idx = np.arange(self.sim.n) if idx is None else np.atleast_1d(np.asarray(idx))
@@ -242,8 +233,12 @@ class TrajectoryRecorder:
             self._offset += drop
 
     # ---- reading ------------------------------------------------------------------------
-    def episode(self, i: int) -> Trajectory:
-        """Copy ``i``'s current episode up to the last sample."""
+    def episode(self, i: int, exact: bool = False) -> Trajectory:
+        """Copy ``i``'s current episode up to the last sample.
+
+        ``exact``: the float channels as computed (float64, e.g. for a CSV history), not
+        rounded to the file's float32; :func:`save_trajectory` rounds them on writing.
+        """
         if not 0 <= i < self.sim.n:
             raise IndexError(f"copy {i} is not in a batch of {self.sim.n}")
         first = self._first[i]
@@ -252,13 +247,15 @@ class TrajectoryRecorder:
         lo = int(self._start[i] - self._offset)
         data = np.stack([first, *(r[:, i] for r in self._rows[lo:])], axis=1)  # (C, T)
         arrays: dict[str, np.ndarray] = {}
+        real = np.float64 if exact else np.float32
         for name, (w, dtype) in CHANNELS.items():
             block = data[_ROWS[name]]
-            arrays[name] = (block[0] if w == 1 else block.T).astype(dtype)
+            arrays[name] = (block[0] if w == 1 else block.T).astype(
+                real if dtype == "float32" else dtype)
         arrays["t"] = data[0] - data[0, 0]
         arrays["uav_distance_m"] = (data[_ROWS["uav_distance_m"]][0]
-                                    - data[_ROWS["uav_distance_m"]][0, 0]).astype(np.float32)
-        arrays["action"] = data[_WIDTH:].T.astype(np.float32).reshape(data.shape[1], -1)
+                                    - data[_ROWS["uav_distance_m"]][0, 0]).astype(real)
+        arrays["action"] = data[_WIDTH:].T.astype(real).reshape(data.shape[1], -1)
         ev = self.sim.events
         meta = {**self.meta, **self._copy_meta[i],
                 "action_names": list(self.action_names),
@@ -273,31 +270,35 @@ class TrajectoryRecorder:
         return [self.episode(i) for i in range(self.sim.n) if self._first[i] is not None]
 
 
-def _events(ev: Any, i: int, t0: float) -> dict[str, float | None]:
-    def val(name: str, shift: bool = True) -> float | None:
-        arr = getattr(ev, name, None)
-        if arr is None or not np.isfinite(arr[i]):
-            return None
-        return float(arr[i] - t0) if shift else float(arr[i])
+#: ``meta.events``: the simulator's event times (from the episode's start) and peaks
+EVENTS = ("liftoff_time_s", "touchdown_time_s", "miss_time_s", "latch_time_s", "unlatch_time_s",
+          "crash_time_s", "box_contact_time_s", "peak_reaction_force_N", "peak_box_force_N")
 
-    return {"liftoff_time_s": val("liftoff_time_s"), "touchdown_time_s": val("touchdown_time_s"),
-            "miss_time_s": val("miss_time_s"), "latch_time_s": val("latch_time_s"),
-            "unlatch_time_s": val("unlatch_time_s"), "crash_time_s": val("crash_time_s"),
-            "box_contact_time_s": val("box_contact_time_s"),
-            "peak_reaction_force_N": val("peak_reaction_force_N", shift=False),
-            "peak_box_force_N": val("peak_box_force_N", shift=False)}
+
+def _events(ev: Any, i: int, t0: float) -> dict[str, float | None]:
+    out: dict[str, float | None] = {}
+    for name in EVENTS:
+        arr = getattr(ev, name, None)
+        shift = t0 if name.endswith("_time_s") else 0.0
+        out[name] = None if arr is None or not np.isfinite(arr[i]) else float(arr[i] - shift)
+    return out
 
 
 # ---- files ------------------------------------------------------------------------------
 def save_trajectory(path: str | Path, traj: Trajectory) -> Path:
-    """Write ``traj`` to ``path`` (``*.traj.npz``), atomically; returns the path."""
+    """Write ``traj`` to ``path`` (``*.traj.npz``), atomically; returns the path.
+
+    Every array is written in the format's dtype (an ``exact`` episode's float64 rounded).
+    """
     path = Path(path)
     if not path.name.endswith(SUFFIX):
         raise ValueError(f"trajectory path {str(path)!r} is not allowed: the name must end "
                          f"with {SUFFIX!r}")
     meta = {"format": FORMAT, "version": VERSION, **traj.meta}
     text = np.array(json.dumps(meta, allow_nan=False, default=json_default))
-    return atomic_write(path, lambda fh: np.savez_compressed(fh, meta=text, **traj.arrays), "wb")
+    arrays = {k: v.astype(CHANNELS[k][1] if k in CHANNELS else np.float32, order="A",
+                          copy=False) for k, v in traj.arrays.items()}
+    return atomic_write(path, lambda fh: np.savez_compressed(fh, meta=text, **arrays), "wb")
 
 
 def json_default(v: Any) -> Any:
