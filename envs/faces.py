@@ -59,6 +59,7 @@ class SingleEnv(gym.Env):
     def __init__(self, task: Task):
         self.task = task
         self.render_mode = task.render_mode
+        self.metadata = {**type(self).metadata, **task.metadata}
         self.observation_space = task.single_observation_space
         self.action_space = task.single_action_space
         self._needs_reset = True

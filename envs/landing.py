@@ -1152,8 +1152,6 @@ class LandingEnv(SingleEnv):
     def __init__(self, scenario: str = "default", config: Any = None,
                  action_mode: str | None = None, render_mode: str | None = None):
         super().__init__(LandingTask(1, scenario, config, action_mode, render_mode))
-        self.metadata = {**self.metadata, **self.task.metadata}
-        self.render_mode = render_mode
 
 
 class LandingEnvV1(SingleEnv):
@@ -1186,8 +1184,6 @@ class LandingEnvV1(SingleEnv):
     def __init__(self, scenario: str = "default", config: Any = None,
                  action_mode: str | None = None, render_mode: str | None = None):
         super().__init__(LandingTask(1, scenario, config, action_mode, render_mode, "v1"))
-        self.metadata = {**self.metadata, **self.task.metadata}
-        self.render_mode = render_mode
 
 
 class LandingVecEnvV1(BatchVectorEnv):
@@ -1197,7 +1193,6 @@ class LandingVecEnvV1(BatchVectorEnv):
                  action_mode: str | None = None, render_mode: str | None = None):
         super().__init__(LandingTask(num_envs, scenario, config, action_mode, render_mode,
                                      "v1"))
-        self.render_mode = render_mode
 
 
 class LandingVecEnv(BatchVectorEnv):
@@ -1211,4 +1206,3 @@ class LandingVecEnv(BatchVectorEnv):
     def __init__(self, num_envs: int = 1, scenario: str = "default", config: Any = None,
                  action_mode: str | None = None, render_mode: str | None = None):
         super().__init__(LandingTask(num_envs, scenario, config, action_mode, render_mode))
-        self.render_mode = render_mode

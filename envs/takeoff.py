@@ -367,7 +367,6 @@ class TakeoffEnv(SingleEnv):
     def __init__(self, scenario: str = "default", config: Any = None,
                  render_mode: str | None = None):
         super().__init__(TakeoffTask(1, scenario, config, render_mode))
-        self.render_mode = render_mode
 
 
 class TakeoffVecEnv(BatchVectorEnv):
@@ -376,4 +375,3 @@ class TakeoffVecEnv(BatchVectorEnv):
     def __init__(self, num_envs: int = 1, scenario: str = "default", config: Any = None,
                  render_mode: str | None = None):
         super().__init__(TakeoffTask(num_envs, scenario, config, render_mode))
-        self.render_mode = render_mode
