@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from envs.plain import info_scalar, python_scalar
-from envs.recording import SUFFIX, save_trajectory
+from envs.recording import SUFFIX, Trajectory, save_trajectory
 from envs.registry import LANDING_V0, LANDING_V1, TAKEOFF_V0
 
 LANDING_METRICS = ("peak_reaction_force_N", "touchdown_rel_speed_mps",
@@ -49,12 +49,12 @@ def run_landing(spec: Any, suite: str, episodes: int, seed: int,
 
     ``spec``: a policy name (``make_policy``), a policy object, or a callable that builds
     the policy for the evaluation's task. ``record``: a folder; every episode's trajectory
-    is saved there as ``SCENARIO_SEED.traj.npz`` (``docs/replay.md``). ``version``: the
-    landing world, ``"v0"`` or ``"v1"``.
+    is saved there as ``SCENARIO_SEED.traj.npz`` (``docs/replay.md``). ``history``: also
+    return :func:`history_of` the recorded episodes. ``version``: the landing world,
+    ``"v0"`` or ``"v1"``.
     """
     from agents.policies import make_policy
     from envs.landing import LandingTask, speed_action
-    from envs.physics import quantities as qty
 
     probe = LandingTask(1, suite, config, version=version)
     k = len(probe.scenarios)
@@ -71,15 +71,14 @@ def run_landing(spec: Any, suite: str, episodes: int, seed: int,
     options: dict[str, Any] = {"scenario_index": idx // episodes}
     if getattr(policy, "start_beneath", False):  # the papers' case: the cart waits beneath
         options["cart_x_m"] = task.scenarios.touchdown_x_m[idx // episodes]
-    rec = None if record is None else task.record({"source": "evaluation", "policy": name},
-                                                  keep=False)
+    rec = None if record is None and not history else task.record(
+        {"source": "evaluation", "policy": name}, keep=False)
     ends = np.zeros(n, dtype=int)
     obs = task.reset(idx, [seed + j for j in range(n)], options)
     policy.reset(idx, task.reset_info(idx))
     done = np.zeros(n, dtype=bool)
     metrics: dict[str, np.ndarray] = {}
-    hist: dict[str, list[np.ndarray]] = {k: [] for k in (
-        "t", "cart_x", "uav_x", "uav_height", "cart_speed", "uav_speed", "force")}
+    peaks: list[np.ndarray] = []  # each step's peak reaction force (episodes sample its end)
     steps = int(round(task.cfg.time_limit_s / task.dt)) + 1
     # copies whose episode has ended are held (cart speed command 0, or no force) while the
     # others run on: the policy never drives a finished copy further
@@ -90,14 +89,7 @@ def run_landing(spec: Any, suite: str, episodes: int, seed: int,
         action = np.where(done[:, None], hold, action)
         obs, _, term, trunc, _ = task.step(action)
         if history:
-            y = task.sim.state
-            hist["t"].append(task.steps * task.dt)
-            hist["cart_x"].append(y[0].copy())
-            hist["uav_x"].append(qty.uav_reference_f(y, task.sim.model)[0].copy())
-            hist["uav_height"].append(-y[15].copy())
-            hist["cart_speed"].append(y[7].copy())
-            hist["uav_speed"].append(qty.uav_speed_mps(y))
-            hist["force"].append(task.sim.events.step_peak_reaction_force_N.copy())
+            peaks.append(task.sim.events.step_peak_reaction_force_N.copy())
         ended = (term | trunc) & ~done
         if ended.any():
             e = np.flatnonzero(ended)
@@ -114,13 +106,10 @@ def run_landing(spec: Any, suite: str, episodes: int, seed: int,
             break
     if not done.all():  # pragma: no cover - the time limit ends every episode
         raise RuntimeError("evaluation: some episodes did not end within the time limit")
-    if rec is not None:
-        for j in range(n):
-            traj = rec.episode(j).head(ends[j] + 1)
-            traj.meta["label"] = f"{name} on {metrics['scenario'][j]}, seed {seed + j}"
-            traj.meta["metrics"] = {k: info_scalar(metrics[k][j]) for k in metrics}
-            save_trajectory(record / f"{slug(metrics['scenario'][j])}_{seed + j}"
-                            f"{SUFFIX}", traj)
+    recorded = [] if rec is None else [rec.episode(j, exact=True) for j in range(n)]
+    if record is not None:
+        _save([tr.head(e + 1) for tr, e in zip(recorded, ends, strict=True)], record, name,
+              metrics, seed)
     rows = []
     for j in range(n):
         row = {"policy": name, "suite": suite, "scenario": metrics["scenario"][j],
@@ -130,8 +119,29 @@ def run_landing(spec: Any, suite: str, episodes: int, seed: int,
                     "episode_length_s"):
             row[key] = python_scalar(metrics[key][j])
         rows.append(row)
-    out_hist = {key: np.array(v) for key, v in hist.items()} if history else None
-    return rows, out_hist
+    return rows, history_of(recorded, task.dt, task.sim.uav_x0, np.array(peaks)) \
+        if history else None
+
+
+def history_of(episodes: list[Trajectory], dt: float, uav_x0: np.ndarray,
+               force: np.ndarray) -> dict[str, np.ndarray]:
+    """A batch's history from its copies' recorded episodes (exact, equally long).
+
+    One row per control step after the reset (a finished copy held where it ended), one
+    column per copy: ``t`` (the batch's clock, s), ``cart_x`` and ``uav_x`` (the UAV's
+    reference point; ``uav_x0``: where it started) along the track, ``uav_height`` (its
+    centre of mass above the rails' plane), ``cart_speed``, and ``force``, the reaction
+    force's peak over each step (given: the episodes sample it at the steps' ends), SI units.
+    """
+    def col(get: Any) -> np.ndarray:
+        return np.stack([get(e)[1:] for e in episodes], axis=1)
+
+    t = np.arange(1, len(episodes[0])) * dt
+    return {"t": np.tile(t[:, None], (1, len(episodes))),
+            "cart_x": col(lambda e: e["cart_pos_f"][:, 0]),
+            "uav_x": col(lambda e: e["uav_distance_m"]) + uav_x0,
+            "uav_height": col(lambda e: -e["uav_pos_f"][:, 2]),
+            "cart_speed": col(lambda e: e["cart_speed_mps"]), "force": force}
 
 
 def run_takeoff(spec: Any, suite: str, episodes: int, seed: int,
@@ -161,12 +171,8 @@ def run_takeoff(spec: Any, suite: str, episodes: int, seed: int,
                                                   keep=False)
     task.step(action)
     m = task.episode_metrics(idx)
-    if rec is not None:
-        for j in range(n):
-            traj = rec.episode(j)
-            traj.meta["label"] = f"{name} on {m['scenario'][j]}, seed {seed + j}"
-            traj.meta["metrics"] = {k: info_scalar(m[k][j]) for k in m}
-            save_trajectory(record / f"{slug(m['scenario'][j])}_{seed + j}{SUFFIX}", traj)
+    if rec is not None and record is not None:
+        _save([rec.episode(j) for j in range(n)], record, name, m, seed)
     rows = []
     for j in range(n):
         row = {"policy": name, "suite": suite, "scenario": m["scenario"][j], "seed": seed + j,
@@ -176,6 +182,15 @@ def run_takeoff(spec: Any, suite: str, episodes: int, seed: int,
             row[key] = python_scalar(m[key][j])
         rows.append(row)
     return rows
+
+
+def _save(trajs: list[Trajectory], folder: Path, name: str, metrics: dict[str, np.ndarray],
+          seed: int) -> None:
+    """Copy ``j``'s trajectory as ``folder/SCENARIO_SEED.traj.npz``, labelled, its metrics."""
+    for j, traj in enumerate(trajs):
+        traj.meta["label"] = f"{name} on {metrics['scenario'][j]}, seed {seed + j}"
+        traj.meta["metrics"] = {k: info_scalar(metrics[k][j]) for k in metrics}
+        save_trajectory(folder / f"{slug(metrics['scenario'][j])}_{seed + j}{SUFFIX}", traj)
 
 
 def slug(text: str) -> str:

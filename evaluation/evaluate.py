@@ -251,10 +251,11 @@ def main(argv: list[str] | None = None) -> int:
     write_json(out / "summary.json", summary)
     text = report(summary, suites, metrics)
     atomic_write(out / "report.md", lambda fh: fh.write(text + "\n"))
-    from evaluation import plots
+    from evaluation import figures, plots
 
     if landing:
-        plots.evaluation_figures(histories, out)
+        figures.evaluation_figures(histories, out)
+        plots.touchdown_figures(rows, out)
     else:
         plots.takeoff_figures(rows, out)
     print(text)

@@ -46,7 +46,7 @@ import argparse
 import os
 import sys
 import zipfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, TypeAlias
 
@@ -524,6 +524,118 @@ def trajectory_figure(trajectories: Trajectories, path: str | os.PathLike[str] |
     close.legend(fontsize=8, loc="upper left")
     _legend(side, items, events=False)
     return _finish(fig, path, dpi)
+
+
+# ---- the figures reproduce_paper and evaluate write ---------------------------------------
+#: reproduce_paper's take-off figures: file -> (x channel, x label, y channel, y label)
+PAPER_TAKEOFF = {
+    "takeoff_trajectory.png": ("uav_distance_m", "distance along the track [m]",
+                               "uav_height_m", "height [m]"),
+    "takeoff_height.png": ("t", "t [s]", "uav_height_m", "height [m]"),
+    "takeoff_speed.png": ("t", "t [s]", "uav_speed_mps", "UAV speed [m/s]"),
+    "takeoff_pitch.png": ("t", "t [s]", "uav_pitch_rad", "UAV pitch [rad]"),
+    "takeoff_alpha.png": ("t", "t [s]", "alpha_rad", "angle of attack [rad]"),
+    "takeoff_cart_pitch.png": ("t", "t [s]", "cart_pitch_rad", "cart pitch [rad]"),
+}
+
+
+def tight_figure(size: tuple[float, float], nrows: int = 1, ncols: int = 1, **kw: Any
+                 ) -> tuple[Figure, Any]:
+    """A figure for :func:`save_tight` and its gridded axes (as ``Figure.subplots`` gives them)."""
+    fig = Figure(figsize=size)
+    axes = fig.subplots(nrows, ncols, **kw)
+    for ax in np.atleast_1d(axes).flat:
+        ax.grid(alpha=0.3)
+    return fig, axes
+
+
+def save_tight(fig: Figure, path: str | os.PathLike[str]) -> Path:
+    """:func:`save_figure` after a tight layout (the figures below and ``evaluation.plots``)."""
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def paper_figures(cases: Mapping[str, Any], out: str | os.PathLike[str],
+                  title: str = "") -> list[Path]:
+    """P2's take-off and landing figures and P1's heave check for one parameter set.
+
+    ``cases``: case name (``sim1``-``sim3``, ``landing``, ``vibration``) -> its
+    ``evaluation.paper_cases.CaseResult`` (``trajectory`` drawn, ``results`` quoted);
+    writes the :data:`PAPER_TAKEOFF` files, ``landing.png`` and ``vibration.png`` in ``out``.
+    """
+    out, written = Path(out), []
+    takeoff = {c: cases[c] for c in ("sim1", "sim2", "sim3") if c in cases}
+    for name, (xk, xl, yk, yl) in PAPER_TAKEOFF.items() if takeoff else ():
+        fig, ax = tight_figure((6.4, 4.0))
+        for c, case in takeoff.items():
+            ax.plot(case.trajectory[xk], case.trajectory[yk],
+                    label=f"{c} (lift-off {case.results['liftoff_time_s']:.2f} s)")
+        ax.set(xlabel=xl, ylabel=yl, title=f"take-off, {title}")
+        ax.legend()
+        written.append(save_tight(fig, out / name))
+    if "landing" in cases:
+        tr = cases["landing"].trajectory
+        fig, axes = tight_figure((6.4, 8.0), 3, 1, sharex=True)
+        td = cases["landing"].results["touchdown_time_s"]
+        axes[0].plot(tr["t"], tr["uav_altitude_m"], label="UAV reference point")
+        axes[0].set(ylabel="altitude [m]", title=f"landing, {title}: touchdown at {td:.2f} s")
+        axes[1].plot(tr["t"], tr["uav_speed_mps"], label="UAV")
+        axes[1].plot(tr["t"], tr["cart_speed_mps"], label="cart")
+        axes[1].set_ylabel("speed [m/s]")
+        axes[2].plot(tr["t"], np.linalg.norm(tr["reaction_force_f"], axis=1))
+        axes[2].set(ylabel="reaction force [N]", xlabel="t [s]")
+        axes[1].legend()
+        written.append(save_tight(fig, out / "landing.png"))
+    if "vibration" in cases:
+        tr, r = cases["vibration"].trajectory, cases["vibration"].results
+        fig, ax = tight_figure((6.4, 4.0))
+        ax.plot(tr["t"], 1e3 * tr["cart_gap_m"])
+        ax.axhline(r["gap_unloaded_mm"], ls="--", lw=0.8, color="k", label="unloaded equilibrium")
+        ax.set(xlabel="t [s]", ylabel="levitation gap [mm]",
+               title=f"heave after unloading, {title}: period {1e3 * r['period_s']:.1f} ms")
+        ax.legend()
+        written.append(save_tight(fig, out / "vibration.png"))
+    return written
+
+
+def evaluation_figures(histories: Mapping[tuple[str, str], Any], out: str | os.PathLike[str]
+                       ) -> list[Path]:
+    """A landing evaluation's ``force_SUITE.png`` and ``trajectories_SUITE.png`` in ``out``.
+
+    ``histories``: ``(policy, suite) -> (rows, history)``, the rows and the
+    ``agents.rollout.history_of`` the recorded episodes that ``run_landing`` returns. The
+    reaction force from first contact (the first three episodes of each policy), and the
+    cart's and UAV's positions and the cart's speed in each policy's first episode.
+    """
+    out, written = Path(out), []
+    for suite in dict.fromkeys(s for _, s in histories):
+        items = [(p, *histories[(p, s)]) for p, s in histories if s == suite]
+        tag = suite.replace(":", "_")
+        fig, ax = tight_figure((6.4, 4.0))
+        for p, rows, h in items:
+            for j in range(min(3, len(rows))):
+                t_td = rows[j]["time_to_capture_s"]
+                if t_td is None or t_td != t_td:
+                    continue
+                t = h["t"][:, j]
+                keep = (t >= t_td - 0.1) & (t <= t_td + 0.5)
+                ax.plot(t[keep] - t_td, h["force"][keep, j], lw=1, label=p if j == 0 else None)
+        ax.set(xlabel="time from first contact [s]", ylabel="peak capture force per step [N]",
+               title=f"reaction force at touchdown, {suite}")
+        ax.legend()
+        written.append(save_tight(fig, out / f"force_{tag}.png"))
+        fig, axes = tight_figure((6.4, 6.4), 2, 1, sharex=True)
+        for p, _rows, h in items:
+            t = h["t"][:, 0]
+            line = axes[0].plot(t, h["cart_x"][:, 0], label=f"{p}: cart")
+            axes[0].plot(t, h["uav_x"][:, 0], ls="--", color=line[0].get_color(),
+                         label=f"{p}: UAV")
+            axes[1].plot(t, h["cart_speed"][:, 0], color=line[0].get_color(), label=p)
+        axes[0].set(ylabel="along-track position [m]", title=f"first episode of {suite}")
+        axes[1].set(ylabel="cart speed [m/s]", xlabel="t [s]")
+        axes[0].legend(fontsize=7)
+        written.append(save_tight(fig, out / f"trajectories_{tag}.png"))
+    return written
 
 
 #: the command line's figures: file name -> function

@@ -1,8 +1,9 @@
 """The papers' simulation cases (model.md section 4), run on the batched simulator.
 
-Each runner takes a list of parameter sets and returns, per set, a time history sampled at
-``SAMPLE_S`` (columns of :data:`COLUMNS`) and the case's key results. Cases of several sets
-run as one batch (per-copy parameters), so the whole reproduction is a handful of batches.
+Each runner takes a list of parameter sets and returns, per set, the case's episode recorded
+by :class:`~envs.recording.TrajectoryRecorder` at ``SAMPLE_S`` and its key results; the CSV
+history is read from the trajectory (:attr:`CaseResult.history`). Cases of several sets run as one
+batch (per-copy parameters), so the whole reproduction is a handful of batches.
 
 ``sim1``/``sim2``/``sim3``
     take-off: UAV attached with P2's thrust and pitch, 60 N until lift-off, then the cart
@@ -24,15 +25,12 @@ from typing import Any
 import numpy as np
 
 from envs.physics import LauncherSim, Phase, load_params, rest_state, uav_flight_state
-from envs.physics import quantities as qty
 from envs.physics.equilibrium import equilibrium_gap_m
 from envs.physics.prediction import predict_touchdown
-from envs.recording import Trajectory, TrajectoryRecorder, reaction_force_f
+from envs.recording import Trajectory, TrajectoryRecorder
 from envs.scene import scene_description
 
 SAMPLE_S = 0.01
-COLUMNS = ("t", "distance", "height", "speed", "theta", "alpha", "altitude", "cart_x",
-           "cart_speed", "cart_pitch", "gap_min", "gap_mean", "reaction_force", "phase")
 
 TAKEOFF_CASES: dict[str, dict[str, float]] = {
     "sim1": {"uav.thrust_N": 0.0, "uav.mount_pitch_rad": 0.0},
@@ -49,11 +47,30 @@ TRACK_DRAWN_M = 250.0  # track length drawn in the recorded cases' scenes
 
 @dataclass
 class CaseResult:
-    """Time history (column name -> array) and key results of one case and set."""
+    """One case and set: its recorded episode (every sample exact) and key results."""
 
-    history: dict[str, np.ndarray]
+    trajectory: Trajectory
     results: dict[str, Any]
-    trajectory: Trajectory | None = None  #: the recorded episode (``record=True``)
+    record: bool = False  #: save the trajectory with the outputs (``--record``)
+
+    @property
+    def history(self) -> dict[str, np.ndarray]:
+        """The CSV's columns, read from the trajectory.
+
+        P2's ``t, distance, height, speed, theta``, then ``alpha, altitude, cart_x,
+        cart_speed, cart_pitch``, the smallest and mean support gap, the reaction force's
+        magnitude and the phase.
+        """
+        tr = self.trajectory
+        f = tr["reaction_force_f"]
+        return {"t": tr["t"], "distance": tr["uav_distance_m"], "height": tr["uav_height_m"],
+                "speed": tr["uav_speed_mps"], "theta": tr["uav_pitch_rad"],
+                "alpha": tr["alpha_rad"], "altitude": tr["uav_altitude_m"],
+                "cart_x": tr["cart_pos_f"][:, 0], "cart_speed": tr["cart_speed_mps"],
+                "cart_pitch": tr["cart_pitch_rad"], "gap_min": tr["box_gaps_m"].min(axis=1),
+                "gap_mean": tr["cart_gap_m"],
+                "reaction_force": np.sqrt(f[:, 0] ** 2 + f[:, 1] ** 2 + f[:, 2] ** 2),
+                "phase": tr["phase"].astype(float)}
 
 
 def _batch_params(sets: list[str], per_set: list[dict[str, float]],
@@ -86,65 +103,22 @@ def _differences(a: Any, b: Any) -> list[str]:
     return [f"{g}.{k}" for g in da for k in da[g] if da[g][k] != db[g][k]]
 
 
-class _Recorder:
-    """Samples the named quantities of every copy at fixed times.
+def _recorder(sim: LauncherSim, case: str) -> TrajectoryRecorder:
+    """Every copy's episode from now on (the first sample: the state now)."""
+    rec = TrajectoryRecorder(sim, (), {"source": "paper", "case": case,
+                                       "scene": scene_description(sim.params, TRACK_DRAWN_M)})
+    rec.start()
+    return rec
 
-    With ``record``, a :class:`~envs.recording.TrajectoryRecorder` samples alongside, at the
-    same instants (the cases' ``.traj.npz`` files).
-    """
 
-    def __init__(self, sim: LauncherSim, record: bool = False, case: str = ""):
-        self.sim = sim
-        self.rows: list[np.ndarray] = []
-        self.traj = TrajectoryRecorder(sim, (), {
-            "source": "paper", "case": case,
-            "scene": scene_description(sim.params, TRACK_DRAWN_M)}) if record else None
-        if self.traj is not None:
-            self.traj.start()
-        self._first = True
-
-    def trajectory(self, copy: int, label: str, until: float | None = None
-                   ) -> Trajectory | None:
-        """Copy ``copy``'s recorded episode (up to ``until``), or None without ``record``."""
-        if self.traj is None:
-            return None
-        tr = self.traj.episode(copy)
-        if until is not None:
-            tr = tr.head(int(np.searchsorted(tr["t"], until + 1e-9, side="right")))
-        tr.meta["label"] = label
-        return tr
-
-    def sample(self, reaction: np.ndarray | None = None, motor: Any = None) -> None:
-        sim, y, m = self.sim, self.sim.state, self.sim.model
-        ref = qty.uav_reference_f(y, m)
-        gaps = qty.support_gaps_m(y, m)
-        _, theta, _ = qty.uav_euler_rad(y)
-        _, cart_pitch, _ = qty.cart_euler_rad(y)
-        row = np.stack([
-            sim.t.copy(),
-            ref[0] - sim.uav_x0,
-            -ref[2] - sim.params.mount_height_m,
-            qty.uav_speed_mps(y),
-            theta,
-            qty.angle_of_attack_rad(y, m),
-            -ref[2],
-            y[0].copy(),
-            y[7].copy(),
-            cart_pitch,
-            gaps.min(axis=0),
-            gaps.mean(axis=0),
-            np.zeros(sim.n) if reaction is None else reaction,
-            sim.phase.astype(float),
-        ])
-        self.rows.append(row)
-        if self.traj is not None and not self._first:  # the first row is start()'s
-            self.traj.sample(motor)
-        self._first = False
-
-    def history(self, copy: int, until: float | None = None) -> dict[str, np.ndarray]:
-        data = np.stack(self.rows, axis=2)[:, copy, :]  # (columns, T)
-        keep = np.ones(data.shape[1], dtype=bool) if until is None else data[0] <= until + 1e-9
-        return {c: data[i, keep] for i, c in enumerate(COLUMNS)}
+def _case(rec: TrajectoryRecorder, copy: int, label: str, record: bool,
+          until: float | None = None) -> CaseResult:
+    """Copy ``copy``'s episode (up to ``until``, s) as a case result, its results to come."""
+    tr = rec.episode(copy, exact=True)
+    if until is not None:
+        tr = tr.head(int(np.searchsorted(tr["t"], until + 1e-9, side="right")))
+    tr.meta["label"] = label
+    return CaseResult(tr, {}, record)
 
 
 def _brake(v: np.ndarray, limit: float) -> np.ndarray:
@@ -152,42 +126,36 @@ def _brake(v: np.ndarray, limit: float) -> np.ndarray:
     return -limit * np.clip(v / 0.5, -1.0, 1.0)
 
 
-def _reaction_now(sim: LauncherSim) -> np.ndarray:
-    """Magnitude of the capture force at the current state (0 where not captured)."""
-    f = reaction_force_f(sim)
-    return np.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2)
-
-
 def run_takeoff(sets: list[str], common: dict[str, Any] | None = None,
                 after_liftoff_s: float = AFTER_LIFTOFF_S, record: bool = False
                 ) -> dict[tuple[str, str], CaseResult]:
     """Cases sim1-sim3 for every set, in one batch (``common``: overrides for all).
 
-    ``record``: keep each case's trajectory (:attr:`CaseResult.trajectory`).
+    ``record``: each case's trajectory is to be saved with the outputs (:attr:`CaseResult.record`).
     """
     names = list(TAKEOFF_CASES)
     bp, labels = _batch_params(sets, [TAKEOFF_CASES[c] for c in names], common)
     sim = LauncherSim(bp)
     sim.set_state(rest_state(sim.model, 0.0, loaded=True), Phase.ATTACHED)
-    rec = _Recorder(sim, record, "take-off")
-    rec.sample()
+    rec = _recorder(sim, "take-off")
     per_sample = round(SAMPLE_S / sim.dt)
     end = np.full(sim.n, np.inf)
     while sim.t[0] < 10.0 and not np.all(sim.t >= end):
         attached = sim.phase == Phase.ATTACHED
         motor = np.where(attached, MOTOR_N, _brake(sim.state[7], MOTOR_N))
         sim.step(motor, substeps=per_sample)
-        rec.sample(motor=motor)
+        rec.sample(motor)
         lifted = ~np.isnan(sim.events.liftoff_time_s)
         end = np.where(lifted, sim.events.liftoff_time_s + after_liftoff_s, np.inf)
     out = {}
     ev = sim.events
     for i, (s, case) in enumerate(zip(labels, names * len(sets), strict=True)):
-        hist = rec.history(i, until=float(end[i]))
+        case_result = _case(rec, i, f"{case} ({s})", record, float(end[i]))
+        hist = case_result.history
         lo = float(ev.liftoff_time_s[i])
         after = hist["t"] > lo
         h_lo = float(np.interp(lo, hist["t"], hist["height"]))
-        res = {
+        case_result.results.update({
             "liftoff_time_s": lo,
             "liftoff_speed_mps": float(ev.liftoff_speed_mps[i]),
             "liftoff_distance_m": float(ev.liftoff_distance_m[i]),
@@ -198,9 +166,8 @@ def run_takeoff(sets: list[str], common: dict[str, Any] | None = None,
                 hist["theta"][after & (hist["t"] <= lo + 0.3)], initial=-np.inf)),
             "max_cart_pitch_rad": float(np.abs(hist["cart_pitch"][hist["t"] <= lo]).max()),
             "gap_loaded_mm": float(1e3 * hist["gap_mean"][0]),
-        }
-        out[(s, case)] = CaseResult(hist, res, rec.trajectory(i, f"{case} ({s})",
-                                                              float(end[i])))
+        })
+        out[(s, case)] = case_result
     return out
 
 
@@ -222,15 +189,14 @@ def run_landing(sets: list[str], common: dict[str, Any] | None = None,
     uav[0] -= pred.x_m  # the cart (at x = 0) waits beneath the predicted touchdown point
     y[13:] = uav
     sim.set_state(y, Phase.FREE)
-    rec = _Recorder(sim, record, "landing")
-    rec.sample(_reaction_now(sim))
+    rec = _recorder(sim, "landing")
     per_sample = round(SAMPLE_S / sim.dt)
     limit = float(bp.base.motor.force_limit_N)
     while sim.t[0] < 30.0:
         captured = sim.phase == Phase.CAPTURED
         motor = np.where(captured, _brake(sim.state[7], limit), 0.0)
         sim.step(motor, substeps=per_sample)
-        rec.sample(_reaction_now(sim), motor)
+        rec.sample(motor)
         td = sim.events.touchdown_time_s
         if np.all(~np.isnan(td) & (sim.t >= td + t_after_capture_s)) or np.all(
                 ~np.isnan(sim.events.miss_time_s)):
@@ -238,9 +204,9 @@ def run_landing(sets: list[str], common: dict[str, Any] | None = None,
     out = {}
     ev = sim.events
     for i, s in enumerate(labels):
-        hist = rec.history(i)
         vel = ev.touchdown_velocity_s[:, i]
-        res = {
+        out[(s, "landing")] = _case(rec, i, f"landing ({s})", record)
+        out[(s, "landing")].results.update({
             "touchdown_time_s": float(ev.touchdown_time_s[i]),
             "touchdown_distance_m": float(ev.touchdown_distance_m[i]),
             "peak_reaction_force_N": float(ev.peak_reaction_force_N[i]),
@@ -249,8 +215,7 @@ def run_landing(sets: list[str], common: dict[str, Any] | None = None,
             "touchdown_sink_rate_mps": float(vel[2]),
             "min_support_gap_mm": float(1e3 * ev.min_support_gap_m[i]),
             "missed": bool(~np.isnan(ev.miss_time_s[i])),
-        }
-        out[(s, "landing")] = CaseResult(hist, res, rec.trajectory(i, f"landing ({s})"))
+        })
     return out
 
 
@@ -263,8 +228,7 @@ def run_vibration(sets: list[str], common: dict[str, Any] | None = None,
     loaded = equilibrium_gap_m(sim.model, True)
     unloaded = equilibrium_gap_m(sim.model, False)
     weight = sim.model.m_b * sim.model.g
-    rec = _Recorder(sim, record, "vibration")
-    rec.sample()
+    rec = _recorder(sim, "vibration")
     ramp = VIBRATION["ramp_s"]
     steps = round(VIBRATION["duration_s"] / sim.dt)
     per_sample = 1  # the 0.07 s period needs fine sampling
@@ -273,17 +237,18 @@ def run_vibration(sets: list[str], common: dict[str, Any] | None = None,
         lift = np.zeros((3, sim.n))
         lift[2] = -weight * frac
         sim.step(0.0, uav_force_f=lift, substeps=per_sample)
-        rec.sample(motor=np.zeros(sim.n))
+        rec.sample(np.zeros(sim.n))
     out = {}
     for i, s in enumerate(labels):
-        hist = rec.history(i)
+        case_result = _case(rec, i, f"vibration ({s})", record)
+        hist = case_result.history
         period, zeta = heave_period_and_damping(hist["t"], hist["gap_mean"], ramp,
                                                 float(unloaded[i]))
         m = VIBRATION["cart_mass_kg"]
         p = bp.base
         omega_lin = np.sqrt(p.environment.gravity_mps2 / p.levitation.decay_length_m
                             + p.motor.vertical_stiffness_Npm / m)
-        res = {
+        case_result.results.update({
             "period_s": period,
             "damping_ratio": zeta,
             "gap_loaded_mm": float(1e3 * loaded[i]),
@@ -291,8 +256,8 @@ def run_vibration(sets: list[str], common: dict[str, Any] | None = None,
             "linearised_period_s": float(2 * np.pi / omega_lin),
             "expected_damping_ratio": float(p.levitation.damping_Nspm / (2 * m * omega_lin)),
             "separation_time_s": float(sim.events.liftoff_time_s[i]),
-        }
-        out[(s, "vibration")] = CaseResult(hist, res, rec.trajectory(i, f"vibration ({s})"))
+        })
+        out[(s, "vibration")] = case_result
     return out
 
 

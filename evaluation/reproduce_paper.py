@@ -5,12 +5,14 @@ vibration (``evaluation.paper_cases``) with the parameter sets ``gabriel`` and
 ``energies2023`` and writes
 
 - ``DIR/summary.json``: ``{SET: {CASE: {key results}}}``;
-- ``DIR/SET/CASE.csv``: the time history at 0.01 s (vibration: at the physics step), with
+- ``DIR/SET/CASE.csv``: the time history at 0.01 s (vibration: at the physics step), read
+  from the case's recorded trajectory (``CaseResult.history``), with
   the columns ``t, distance, height, speed, theta`` as in P2's tables plus ``alpha``,
   ``altitude``, the cart's position, speed and pitch, the smallest and mean support gap,
   the reaction force and the phase;
 - ``DIR/SET/*.png``: the papers' figures (take-off trajectories, heights, speeds, pitch and
-  angle of attack; landing trajectories and reaction force; heave after unloading);
+  angle of attack; landing trajectories and reaction force; heave after unloading;
+  ``evaluation.figures.paper_figures``);
 - with ``--record``, ``DIR/SET/CASE.traj.npz``: each case's trajectory at the same
   instants as the CSV (``docs/replay.md``; ``python -m evaluation.replay`` shows it);
 - and prints a table of ours against the papers'.
@@ -141,14 +143,14 @@ def print_table(summary: dict[str, dict[str, Any]], file: Any = None) -> None:
 def write_outputs(out: Path, results: dict[tuple[str, str], CaseResult],
                   summary: dict[str, dict[str, Any]]) -> None:
     """Write summary.json, the CSV histories and the figures."""
-    from evaluation import plots
+    from evaluation import figures
 
     for (s, c), res in results.items():
         write_columns_csv(out / s / f"{c}.csv", res.history)
-        if res.trajectory is not None:
+        if res.record:
             save_trajectory(out / s / f"{c}{SUFFIX}", res.trajectory)
     for s in SETS:
-        plots.paper_figures({c: results[(s, c)] for c in CASES}, out / s, title=s)
+        figures.paper_figures({c: results[(s, c)] for c in CASES}, out / s, title=s)
     write_json(out / "summary.json", summary)
 
 

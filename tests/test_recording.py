@@ -151,3 +151,46 @@ def test_saved_files_get_the_usual_permissions(tmp_path):
     mask = os.umask(0)
     os.umask(mask)
     assert path.stat().st_mode & 0o777 == 0o666 & ~mask  # not mkstemp's private 0o600
+
+
+def test_an_exact_episode_is_the_sampled_one_and_saves_as_the_rounded_one(tmp_path):
+    _, rec, states, *_ = _rollout(8)
+    exact, rounded = rec.episode(1, exact=True), rec.episode(1)
+    assert exact["uav_pos_f"].dtype == np.float64 and exact["phase"].dtype == np.int8
+    np.testing.assert_array_equal(exact["uav_pos_f"], states[:, 13:16, 1])  # not rounded
+    np.testing.assert_array_equal(exact["cart_speed_mps"], states[:, 7, 1])
+    for k, v in rounded.arrays.items():
+        assert exact[k].shape == v.shape
+        np.testing.assert_array_equal(exact[k].astype(v.dtype), v, err_msg=k)
+    for n in (len(exact), 5):  # whole and cut episodes: the same file, byte for byte
+        a = save_trajectory(tmp_path / f"exact{n}.traj.npz", exact.head(n))
+        b = save_trajectory(tmp_path / f"rounded{n}.traj.npz", rounded.head(n))
+        assert a.read_bytes() == b.read_bytes()
+        assert load_trajectory(a)["uav_pos_f"].dtype == np.float32
+
+
+def test_an_evaluation_history_is_its_recorded_episodes(tmp_path):
+    """agents.rollout's history is read from the trajectories it saves (one recorder)."""
+    from agents.rollout import run_landing, slug
+
+    rows, hist = run_landing("intercept", "fast-low", 3, 10, {"scenario_pool": {"size": 48}},
+                             history=True, record=tmp_path)
+    steps = hist["t"].shape[0]
+    assert hist["t"].shape == hist["cart_x"].shape == hist["force"].shape == (steps, 3)
+    for j, row in enumerate(rows):
+        tr = load_trajectory(tmp_path / f"{slug(row['scenario'])}_{10 + j}.traj.npz")
+        n = len(tr) - 1  # steps of the episode; the history holds the copy after it
+        assert n <= steps and tr["t"][-1] == pytest.approx(row["episode_length_s"], abs=1e-9)
+        np.testing.assert_allclose(hist["t"][:n, j], tr["t"][1:], atol=1e-9)
+        np.testing.assert_array_equal(hist["cart_x"][:n, j].astype(np.float32),
+                                      tr["cart_pos_f"][1:, 0])
+        np.testing.assert_array_equal(hist["cart_speed"][:n, j].astype(np.float32),
+                                      tr["cart_speed_mps"][1:])
+        np.testing.assert_array_equal((-hist["uav_height"][:n, j]).astype(np.float32),
+                                      tr["uav_pos_f"][1:, 2])
+        moved = hist["uav_x"][:n, j] - hist["uav_x"][0, j]
+        np.testing.assert_allclose(moved, tr["uav_distance_m"][1:] - tr["uav_distance_m"][1],
+                                   atol=1e-4)
+        assert hist["force"][:, j].max() == pytest.approx(row["peak_reaction_force_N"],
+                                                          rel=1e-12)
+        assert row["peak_reaction_force_N"] > 100.0  # a capture, with its force peak
