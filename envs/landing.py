@@ -42,7 +42,6 @@ from envs.config import (
 from envs.faces import BatchVectorEnv, SingleEnv, check_actions
 from envs.physics import LauncherSim, Phase, kernel, load_params, rest_state, uav_flight_state
 from envs.physics import quantities as qty
-from envs.physics.frames import quat_to_matrix
 from envs.physics.kernel import CAPTURED, jit
 from envs.physics.prediction import UavFlight
 from envs.physics.state import CART_VX, CART_VY, CART_VZ, CART_X, UAV, UAV_Q, UAV_VEL, UAV_VX, UAV_Z
@@ -720,111 +719,57 @@ class LandingTask(Task):
         first. In Landing-v1 the UAV flies its autopilot
         as in the episode (same settings, same actuator start).
         """
-        from envs.physics.integrator import RK4
+        from envs.physics.actuators import Actuators
         from envs.physics.prediction import platform_altitude_m
 
         idx = np.asarray(idx, dtype=int)
         k = idx.size
         model = self.sim.model.take(idx)
-        y = self._uav0[:, idx].copy()
         dry = DrydenBatch(k)
         dry.reset(np.arange(k), rngs.derive(self.keys[idx], 3),
                   self.scenarios.w20_mps[self.scenario_idx[idx]], self._dryden_init[0, idx],
                   self._dryden_init[1, idx])
         steady = self.scenarios.wind_mps[:, self.scenario_idx[idx]]
         plane = platform_altitude_m(model)
-        rk, out = RK4(k, rows=13), np.empty_like(y)
-        c = model.contact_rel
-
-        skids = model.skid_rel if self.cfg.contact == "platform" else None
-
-        def p_state(s: np.ndarray) -> tuple[Any, Any]:
-            r_b = quat_to_matrix((s[3], s[4], s[5], s[6]))
-            p = qty.point_f(s, c, r_b)
-            if skids is None:  # P reaches the platform plane
-                return p[0], -p[2] - plane
-            z = s[2] + r_b[6] * skids[0] + r_b[7] * skids[1] + r_b[8] * skids[2]  # lowest skid
-            return p[0], -z.max(axis=0) - plane
-
+        pilot, controls0 = None, None
+        if self.autopilot is not None:  # the UAV's own autopilot, as in the episode
+            pick = self.scenario_idx[idx]
+            pilot = Autopilot(k, plane, model.contact_rel, model.m_b, model.g)
+            controls0 = Actuators(model).position
+            controls0[:] = self._arm(pilot, np.arange(k), pick, self.scenarios.autopilot[pick],
+                                     model.params["uav.thrust_N"] * np.ones(k))
+        flight = UavFlight(model, self._uav0[:, idx], self.params.numerics.dt_s, plane,
+                           self.cfg.contact == "platform", pilot, controls0)
         res = {key: np.full(k, np.nan) for key in (
             "time_s", "x_m", "y_m", "vx_mps", "sink_mps", "p_y_m", "p_sink_mps", "bank_rad",
             "pitch_rad", "glide_path_error_m", "airspeed_error_mps")}
         res["crashed"] = np.zeros(k, dtype=bool)
         done = np.zeros(k, dtype=bool)
-        h0 = p_state(y)[1]
-        t = 0.0
-        dt = self.params.numerics.dt_s
+        y = flight.uav
         limit = self.cfg.time_limit_s if t_max_s is None else t_max_s
-        pilot, act = None, None
-        if self.autopilot is not None:  # the UAV's own autopilot, as in the episode
-            from envs.physics.actuators import Actuators
-
-            pick = self.scenario_idx[idx]
-            pilot = Autopilot(k, plane, model.contact_rel, model.m_b, model.g)
-            act = Actuators(model)
-            act.position[:] = self._arm(pilot, np.arange(k), pick, self.scenarios.autopilot[pick],
-                                        model.params["uav.thrust_N"] * np.ones(k))
-        def record(hit: np.ndarray, a: np.ndarray, b: np.ndarray, f: np.ndarray,
-                   t0: Any) -> None:
-            """Copies ``hit`` met the plane a fraction ``f`` into the step from ``a`` to ``b``."""
-            ra, rb = quat_to_matrix((a[3], a[4], a[5], a[6])), quat_to_matrix((b[3], b[4], b[5],
-                                                                                b[6]))
-            xa, xb = qty.point_f(a, c, ra)[0], qty.point_f(b, c, rb)[0]
-            res["time_s"][hit] = t0 + f * dt
-            res["x_m"][hit] = xa + f * (xb - xa)
-            res["y_m"][hit] = a[1] + f * (b[1] - a[1])
-            res["vx_mps"][hit] = a[7] + f * (b[7] - a[7])
-            res["sink_mps"][hit] = a[9] + f * (b[9] - a[9])
-            ye = a + f * (b - a)
-            r_e = quat_to_matrix((ye[3], ye[4], ye[5], ye[6]))
-            res["p_y_m"][hit] = qty.point_f(ye, c, r_e)[1]
-            res["p_sink_mps"][hit] = qty.point_velocity_f(ye, c)[2]
-            res["bank_rad"][hit] = np.arctan2(r_e[7], r_e[8])
-            res["pitch_rad"][hit] = -np.arcsin(np.clip(r_e[6], -1.0, 1.0))
-            if pilot is not None:
-                flown = pilot.active[hit]
-                res["glide_path_error_m"][hit] = np.where(flown, pilot.glide_err[hit], np.nan)
-                res["airspeed_error_mps"][hit] = np.where(flown, pilot.speed_err[hit], np.nan)
-
-        flight = None
-        if UavFlight.usable(pilot):  # the compiled path: the substeps in one call
-            flight = UavFlight(model, y, dt, plane, skids is not None, pilot,
-                               None if act is None else act.position)
-            y = flight.uav
         for _ in range(int(round(limit / self.dt))):
-            height = -y[2]
-            speed = np.sqrt(y[7] ** 2 + y[8] ** 2 + y[9] ** 2)
-            wind = steady + dry.gust(height, speed)
-            if flight is not None:
-                hit = flight.fly(wind, self.substeps)
-                if hit.size:
-                    record(hit, flight.before[:, hit], y[:, hit], flight.fraction(hit),
-                           flight.t_hit[hit])
-                    done[hit] = True
-            rhs = _uav_rhs(model, wind)
-            for _s in range(self.substeps if flight is None else 0):
+            height, speed = -y[2], np.sqrt(y[7] ** 2 + y[8] ** 2 + y[9] ** 2)
+            hit = flight.fly(steady + dry.gust(height, speed), self.substeps)
+            if hit.size:
+                at = flight.crossing(hit)
+                for key, name in (("time_s", "time_s"), ("x_m", "x_m"), ("com_y_m", "y_m"),
+                                  ("y_m", "p_y_m")):
+                    res[name][hit] = at[key]
+                res["vx_mps"][hit], res["sink_mps"][hit] = at["velocity_f"][[0, 2]]
+                res["p_sink_mps"][hit] = at["velocity_p_f"][2]
+                res["bank_rad"][hit], res["pitch_rad"][hit] = at["attitude_rad"]
                 if pilot is not None:
-                    cmd = pilot.command(np.full(k, t), y, wind, dt, None)
-                    rhs = _uav_rhs(model, wind, act.update(model, cmd, dt))
-                rk.step(rhs, t, y, dt, out)
-                q = out[3:7]
-                q /= np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-                _, h1 = p_state(out)
-                hit = ~done & (h1 <= 0.0) & (h0 > 0.0)
-                if hit.any():
-                    record(hit, y[:, hit], out[:, hit], h0[hit] / (h0[hit] - h1[hit]), t)
-                    done |= hit
-                y, out = out, y
-                h0 = h1
-                t += dt
+                    flown = pilot.active[hit]
+                    res["glide_path_error_m"][hit] = np.where(flown, pilot.glide_err[hit], np.nan)
+                    res["airspeed_error_mps"][hit] = np.where(flown, pilot.speed_err[hit], np.nan)
+                done[hit] = True
             dry.step(self.dt, height, speed)
             full = np.zeros((26, k))
-            full[13:] = y
+            full[UAV] = y
             ground = ~done & (qty.uav_lowest_point_z_f(full, model) >= model.ground_z)
             res["crashed"] |= ground  # a wing tip or skid on the ground before the plane
             done |= ground
-            if flight is not None:
-                flight.live &= ~ground
+            flight.live &= ~ground
             if done.all():
                 break
         return res
@@ -993,15 +938,6 @@ def _settle_kernel(y, P, raw, force, v_before, phase, latched, miss_t, box_t, td
         out[0, i] = reward
         out[1, i] = 1.0 if terminated else 0.0
         out[2, i] = 1.0 if truncated else 0.0
-
-
-def _uav_rhs(model: Any, wind: np.ndarray, controls: np.ndarray | None = None) -> Any:
-    from envs.physics.dynamics import uav_derivative
-
-    def rhs(t: Any, y: np.ndarray, out: np.ndarray, _aux: Any) -> np.ndarray:
-        return uav_derivative(t, y, model, wind, out, controls)
-
-    return rhs
 
 
 def decode(obs: np.ndarray) -> dict[str, np.ndarray]:
