@@ -54,48 +54,30 @@ from envs.physics.stateful import Stateful
 
 @dataclass(frozen=True)
 class AutopilotConfig:
-    """Gains and limits of the landing autopilot (per-copy overrides from scenarios)."""
+    """Gains and limits of the landing autopilot (per-copy overrides from scenarios).
 
-    flare_height_m: float = field_range(0.2, 10.0,
-                                        doc="height of P above the platform where the flare "
-                                        "begins [m]")
-    touchdown_sink_mps: float = field_range(0.05, 2.0,
-                                            doc="target sink rate at touchdown [m/s]")
-    path_gain_ps: float = field_range(0.0, 5.0,
-                                      doc="climb-rate command per metre of glide-path error")
-    climb_kp_radspm: float = field_range(0.0, 1.0,
-                                         doc="pitch command per m/s of climb-rate error")
-    climb_ki_radpm: float = field_range(0.0, 2.0,
-                                        doc="pitch command per metre of integrated error")
-    pitch_kp: float = field_range(0.0, 20.0,
-                                  doc="elevator per rad of pitch error [rad/rad]")
-    pitch_kd_s: float = field_range(0.0, 2.0,
-                                    doc="elevator per rad/s of pitch rate [rad s/rad]")
-    pitch_limit_rad: float = field_range(0.05, 0.8,
-                                         doc="pitch command limit, either way [rad]")
-    airspeed_kp_Nspm: float = field_range(0.0, 50.0,
-                                          doc="thrust per m/s of airspeed error [N s/m]")
-    airspeed_ki_Npm: float = field_range(0.0, 50.0,
-                                         doc="thrust per metre of integrated airspeed error")
-    lateral_omega_radps: float = field_range(0.1, 10.0,
-                                             doc="natural frequency of the cross-track loop")
-    lateral_zeta: float = field_range(0.1, 3.0,
-                                      doc="damping ratio of the cross-track loop")
-    bank_limit_rad: float = field_range(0.0, 0.8, doc="bank limit [rad]")
-    roll_kp: float = field_range(0.0, 20.0,
-                                 doc="aileron per rad of bank error [rad/rad]")
-    roll_kd_s: float = field_range(0.0, 2.0,
-                                   doc="aileron per rad/s of roll rate [rad s/rad]")
-    wings_level_height_m: float = field_range(0.0, 10.0,
-                                              doc="height below which the bank limit narrows")
-    wings_level_bank_rad: float = field_range(0.0, 0.5,
-                                              doc="bank limit at touchdown [rad]")
-    rollout_elevator_rad: float = field_range(-0.8, 0.8,
-                                              doc="elevator after touchdown: trailing edge "
-                                              "down presses the UAV onto the platform [rad]")
-    error_window_m: float = field_range(0.0, 1000.0,
-                                        doc="height of P below which the tracking errors "
-                                        "are recorded [m]")
+    Values and their meaning: ``configs/tasks/landing-v1.yaml`` (``autopilot``).
+    """
+
+    flare_height_m: float = field_range(0.2, 10.0)
+    touchdown_sink_mps: float = field_range(0.05, 2.0)
+    path_gain_ps: float = field_range(0.0, 5.0)
+    climb_kp_radspm: float = field_range(0.0, 1.0)
+    climb_ki_radpm: float = field_range(0.0, 2.0)
+    pitch_kp: float = field_range(0.0, 20.0)
+    pitch_kd_s: float = field_range(0.0, 2.0)
+    pitch_limit_rad: float = field_range(0.05, 0.8)
+    airspeed_kp_Nspm: float = field_range(0.0, 50.0)
+    airspeed_ki_Npm: float = field_range(0.0, 50.0)
+    lateral_omega_radps: float = field_range(0.1, 10.0)
+    lateral_zeta: float = field_range(0.1, 3.0)
+    bank_limit_rad: float = field_range(0.0, 0.8)
+    roll_kp: float = field_range(0.0, 20.0)
+    roll_kd_s: float = field_range(0.0, 2.0)
+    wings_level_height_m: float = field_range(0.0, 10.0)
+    wings_level_bank_rad: float = field_range(0.0, 0.5)
+    rollout_elevator_rad: float = field_range(-0.8, 0.8)
+    error_window_m: float = field_range(0.0, 1000.0)
 
 
 GAINS = tuple(f.name for f in fields(AutopilotConfig))

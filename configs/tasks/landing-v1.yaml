@@ -14,14 +14,14 @@ autopilot:                    # envs.autopilot.AutopilotConfig; scenarios overri
   path_gain_ps: 1.0           # climb-rate command per metre of glide-path error
   climb_kp_radspm: 0.2        # pitch command per m/s of climb-rate error
   climb_ki_radpm: 0.15        # ... per metre of its integral
-  pitch_kp: 2.0               # elevator per rad of pitch error
+  pitch_kp: 2.0               # elevator per rad of pitch error [rad/rad]
   pitch_kd_s: 0.08            # elevator per rad/s of pitch rate
-  pitch_limit_rad: 0.35
-  airspeed_kp_Nspm: 2.0       # thrust per m/s of airspeed error
-  airspeed_ki_Npm: 1.0
+  pitch_limit_rad: 0.35      # pitch command limit, either way [rad]
+  airspeed_kp_Nspm: 2.0       # thrust per m/s of airspeed error [N s/m]
+  airspeed_ki_Npm: 1.0        # ... per metre of its integral
   lateral_omega_radps: 3.0    # cross-track loop: a = -omega^2 y - 2 zeta omega dy/dt
-  lateral_zeta: 1.0
-  bank_limit_rad: 0.4
+  lateral_zeta: 1.0           # its damping ratio
+  bank_limit_rad: 0.4         # bank limit [rad]
   roll_kp: 3.0                # aileron per rad of bank error
   roll_kd_s: 0.06             # aileron per rad/s of roll rate
   wings_level_height_m: 0.5   # below this the bank limit narrows ...
