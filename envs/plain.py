@@ -8,8 +8,9 @@ import numpy as np
 
 
 def python_scalar(v: Any) -> Any:
-    """A NumPy scalar as the Python scalar of the same value (NaN stays NaN); others as they are."""
-    return v.item() if isinstance(v, np.generic) else v
+    """A NumPy scalar or 0-d array as the Python scalar of the same value; others as given."""
+    return v.item() if isinstance(v, np.generic) or (
+        isinstance(v, np.ndarray) and v.ndim == 0) else v
 
 
 def info_scalar(v: Any) -> Any:

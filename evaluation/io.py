@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from envs.files import atomic_write
+from envs.plain import info_scalar, python_scalar
 
 __all__ = ["atomic_write", "write_columns_csv", "write_csv", "write_json"]
 
@@ -39,11 +40,8 @@ def write_columns_csv(path: str | Path, data: Mapping[str, Sequence[Any]]) -> Pa
 
 def _fmt(v: Any) -> Any:
     """A CSV cell: floats round-trip exactly (shortest repr), NumPy scalars as Python ones."""
-    if hasattr(v, "item") and not isinstance(v, str):
-        v = v.item()
-    if isinstance(v, float):
-        return repr(float(v))
-    return v
+    v = python_scalar(v)
+    return repr(v) if isinstance(v, float) else v
 
 
 def _clean(x: Any) -> Any:
@@ -51,10 +49,5 @@ def _clean(x: Any) -> Any:
         return {str(k): _clean(v) for k, v in x.items()}
     if isinstance(x, list | tuple):
         return [_clean(v) for v in x]
-    if hasattr(x, "item") and not isinstance(x, str):
-        x = x.item()
-    if isinstance(x, float) and x != x:
-        return None
-    if isinstance(x, float) and x in (float("inf"), float("-inf")):
-        return None
-    return x
+    x = info_scalar(x)
+    return None if isinstance(x, float) and x in (float("inf"), float("-inf")) else x
