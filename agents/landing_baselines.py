@@ -1,4 +1,4 @@
-"""Classical cart controllers for Landing-v0 (tasks.md section 6).
+"""Classical cart controllers for Landing-v0 (``docs/tasks.md``, "Baselines").
 
 All act on batches of observations with the ``predict(obs, state, episode_start,
 deterministic) -> (actions, state)`` interface of a trained SB3 model, and command the

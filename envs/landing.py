@@ -776,7 +776,7 @@ class LandingTask(Task):
 
     # ---- metrics ----------------------------------------------------------------------------
     def episode_metrics(self, idx: np.ndarray) -> dict[str, np.ndarray]:
-        """tasks.md section 5 metrics of copies ``idx`` (their episode just ended)."""
+        """The metrics (``docs/tasks.md``) of copies ``idx``, whose episode just ended."""
         ev = self.sim.events
         vel = ev.touchdown_velocity_s[:, idx]
         point = ev.touchdown_point_s[:, idx]
@@ -982,7 +982,7 @@ class LandingEnv(SingleEnv):
     thrust. The cart (levitating on superconductors, pushed by a linear motor) must be
     beneath it when its belly contact point reaches the platform, moving with it, so that
     the capture spring-damper sees little relative velocity; then both brake to rest on
-    the track. Physics: ``envs.physics`` (model.md), 2 ms RK4 under 50 Hz control.
+    the track. Physics: ``envs.physics`` (``docs/model.md``), 2 ms RK4 under 50 Hz control.
 
     ## Action Space
     ``Box(-1, 1, (1,), float32)``. ``action_mode="speed"`` (default): the cart speed command,
@@ -1054,7 +1054,7 @@ class LandingEnv(SingleEnv):
     The cart at rest at its equilibrium gap, ``track.cart_start_m`` from the track's
     beginning (the origin);
     the UAV from the scenario (``scenario=`` a name, a suite, ``random:SEED:N`` or
-    ``default``, the training distribution of tasks.md section 4). With several scenarios a
+    ``default``, the training distribution, ``docs/tasks.md``). With several scenarios a
     copy draws one per episode from its own stream (``options={"scenario_index": k}``
     picks one; ``{"cart_x_m": x}`` starts the cart elsewhere on the track). Steady wind,
     Dryden turbulence and sensor noise come from the scenario. The reset ``info`` holds the
@@ -1068,7 +1068,7 @@ class LandingEnv(SingleEnv):
     (``hit_track``), a support box touches the rails (``box_contact``), the cart passes a
     track end (``track_end``) or the capture force exceeds the structural limit
     (``structural_limit``). Truncation at ``time_limit_s``. At the end ``info["metrics"]``
-    holds the tasks.md section 5 metrics; the touchdown ones (``peak_reaction_force_N``,
+    holds the metrics (``docs/tasks.md``, "Metrics"); the touchdown ones (``peak_reaction_force_N``,
     ``touchdown_*``, ``time_to_capture_s``) are NaN when the UAV was not caught, so that a
     miss never counts as a gentle landing in the statistics.
 

@@ -11,7 +11,7 @@ copy ``j`` plays scenario ``j // K`` with seed ``S + j``, so all policies meet t
 episodes (same gusts and sensor noise).
 
 Writes ``DIR/episodes.csv`` (one row per episode: policy, suite, scenario, seed and the
-tasks.md section 5 metrics), ``DIR/summary.json`` (``{"policies": {NAME: {"episodes": n,
+the metrics of ``docs/tasks.md``), ``DIR/summary.json`` (``{"policies": {NAME: {"episodes": n,
 "success_rate": x, METRIC: {"mean", "p50", "p95", "max", "cvar90"}}}}`` over all suites,
 and the same per suite under ``"suites"``), ``DIR/report.md`` (a table per suite) and plots.
 With ``--record``, every episode's trajectory too: ``DIR/traj/POLICY/SCENARIO_SEED.traj.npz``

@@ -1,4 +1,4 @@
-"""The papers' simulation cases (model.md section 4), run on the batched simulator.
+"""The papers' simulation cases (``docs/model.md``), run on the batched simulator.
 
 Each runner takes a list of parameter sets and returns, per set, the case's episode recorded
 by :class:`~envs.recording.TrajectoryRecorder` at ``SAMPLE_S`` and its key results; the CSV

@@ -46,9 +46,9 @@ TABLE1 = {
     2.8: (90.7088, 0.5985, 56.6019, 0.1664),
     2.9: (96.3392, 1.5342, 55.5602, 0.2425),
 }
-#: rows of Table 1 on the cart (before P2's lift-off); speeds after 2.5 s lag the
-#: table's own distance column by about a row (model.md section 4), so they are shown
-#: but not scored.
+#: rows of Table 1 on the cart (before P2's lift-off); speeds after 2.5 s lag the table's
+#: own distance column by about a row (``docs/model.md``, "The papers' cases"), so they
+#: are shown but not scored.
 TABLE1_ON_CART = (0.5, 1.0, 2.0, 2.5, 2.6)
 TABLE1_SPEED_SCORED = (0.5, 1.0, 2.0, 2.5)
 

@@ -1,4 +1,4 @@
-"""Command-line tools: the files and keys that other tools rely on (tasks.md section 7)."""
+"""Command-line tools: the files and keys that other tools rely on (``docs/tasks.md``)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""model.md section 6.5, 6.6, 6.8: conservation, P2's matrix form, convergence."""
+"""docs/model.md, "Validation" items 5, 6, 8: conservation, P2's matrix form, convergence."""
 
 from __future__ import annotations
 

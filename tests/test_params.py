@@ -1,4 +1,4 @@
-"""Parameter sets: sources and units, values of model.md section 4, and bad input."""
+"""Parameter sets: sources and units, values of docs/model.md ("Parameter sets"), and bad input."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""model.md section 6: the physics against analytic values and the papers."""
+"""docs/model.md, "Validation": the physics against analytic values and the papers."""
 
 from __future__ import annotations
 
@@ -100,7 +100,8 @@ def test_table1_rows_before_liftoff(paper_results):
     h = results[("energies2023", "sim1")].history
     for t, (dist, speed) in TABLE1.items():
         assert np.interp(t, h["t"], h["distance"]) == pytest.approx(dist, rel=0.01)
-        if t <= 2.5:  # the table's speed at 2.6 s lags its own distance column (model.md 4)
+        # the table's speed at 2.6 s lags its own distance column (docs/model.md)
+        if t <= 2.5:
             assert np.interp(t, h["t"], h["speed"]) == pytest.approx(speed, rel=0.01)
 
 
@@ -170,7 +171,7 @@ def test_landing_touches_down_in_the_fifth_second(paper_results):
         assert r["peak_reaction_force_N"] > 500.0  # an uncontrolled cart at rest: a harsh hit
 
 
-# ---- dt sensitivity (model.md 5) ------------------------------------------------------------
+# ---- dt sensitivity (docs/model.md, "Numerics") ----------------------------------------
 
 
 def _short_landing(dt):

@@ -1,6 +1,6 @@
 # P2's take-off tables imply an accelerated mass of 2.4628 kg under 60 N, not the stated
 # 1.4049 + 1.5 kg; the landing's momentum exchange points the same way. Everything else is
-# the gabriel set (../shared/spec/model.md section 4).
+# the gabriel set (docs/model.md, "Parameter sets").
 name: energies2023
 description: Calibrated to reproduce P2's tables (cart 0.9628 kg).
 base: gabriel

@@ -1,4 +1,4 @@
-# The GABRIEL launcher as the papers state it (../shared/spec/model.md section 4).
+# The GABRIEL launcher as the papers state it (docs/model.md, "Parameter sets").
 # Every value: {value, unit, source}. Sources: P1 (Brodogradnja force model), P2 (Energies
 # 2023, 16(10), 4095), "derived" (computed from other values), "fitted" (to P2's tables or
 # figures), or "assumed" with the reason.
@@ -88,7 +88,7 @@ aero:
   yaw_moment_slope_prad: {value: 0.05, unit: 1/rad, source: "assumed: typical small-UAV C_nb"}
   yaw_damping: {value: -0.1, unit: "1", source: "assumed: typical small-UAV C_nr (per r b / 2V)"}
   stall_alpha_rad: {value: 0.3, unit: rad, source: "assumed: the linear coefficients are held beyond |alpha| = 0.3 rad (P2's cases stay below 0.2); keeps reversed or steep flow bounded"}
-  min_airspeed_mps: {value: 0.5, unit: m/s, source: "assumed: aerodynamic forces fade smoothly to zero below this airspeed (model.md 3.4)"}
+  min_airspeed_mps: {value: 0.5, unit: m/s, source: "assumed: aerodynamic forces fade smoothly to zero below this airspeed (docs/model.md, Force laws)"}
   # control derivatives (the papers give none; their UAV flies with fixed controls):
   # Beard & McLain, Small Unmanned Aircraft (2012), appendix E, Table E.1: the Zagi flying
   # wing, 1.56 kg, S 0.2589 m^2, c 0.3302 m (our UAV: 1.5 kg, 0.2961 m^2, 0.3525 m)
@@ -129,5 +129,5 @@ reaction:
   latch_strength_N: {value: 300.0, unit: N, source: "assumed: the latch lets go above this force"}
 
 numerics:
-  dt_s: {value: 0.002, unit: s, source: "model.md 5: RK4, omega*dt <= 0.6 for the stiffest mode; metrics move < 0.5 % at 0.5 ms (tested)"}
-  control_period_s: {value: 0.02, unit: s, source: "tasks.md 1: 50 Hz control"}
+  dt_s: {value: 0.002, unit: s, source: "docs/model.md, Numerics: RK4, omega*dt <= 0.6 for the stiffest mode; metrics move < 0.5 % at 0.5 ms (tested)"}
+  control_period_s: {value: 0.02, unit: s, source: "docs/tasks.md, Landing: 50 Hz control"}

@@ -1,4 +1,4 @@
-# The training distribution of Landing-v0 (tasks.md section 4): uniform in each range.
+# The training distribution of Landing-v0 (docs/tasks.md, "Training distribution"): uniform in each range.
 # Draws whose undisturbed UAV would not come down on the usable track are redrawn.
 ahead_m: [0.0, 30.0]            # UAV reference point ahead of the cart centre along the track
 altitude_m: [5.0, 20.0]         # above the rails

@@ -1,4 +1,4 @@
-# MagLaunch/Landing-v0 task settings (tasks.md section 1). Every weight is documented in
+# MagLaunch/Landing-v0 task settings (docs/tasks.md, "Landing"). Every weight is documented in
 # envs/landing.py (LandingEnv's docstring); environment kwargs `config={...}` override keys.
 world: v0                     # Landing-v0 (landing-v1.yaml: v1)
 physics: gabriel              # parameter set of envs.physics

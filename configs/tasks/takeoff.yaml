@@ -1,4 +1,4 @@
-# MagLaunch/Takeoff-v0 task settings (tasks.md section 2): one decision per episode.
+# MagLaunch/Takeoff-v0 task settings (docs/tasks.md, "Take-off"): one decision per episode.
 physics: gabriel
 physics_dt_s: 0.002
 control_period_s: 0.02        # the simulation advances in chunks of this length

@@ -46,7 +46,7 @@ QUATERNIONS = (CART_QUAT, UAV_QUAT)
 
 
 class Phase(IntEnum):
-    """Coupling of cart and UAV (model.md section 2)."""
+    """Coupling of cart and UAV (``docs/model.md``, "Phases")."""
 
     ATTACHED = 0  #: UAV fixed on the platform; one rigid body of 6 DOF
     FREE = 1  #: two independent bodies, 12 DOF
