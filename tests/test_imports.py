@@ -114,3 +114,15 @@ def test_the_checks_see_what_they_should():
     planted = {k: set(v) for k, v in edges.items()}
     planted["envs.physics.kernel"].add("envs.physics.simulator")
     assert ["envs.physics.kernel", "envs.physics.simulator"] in cycles(planted)
+
+
+def test_the_test_tree_mirrors_the_package_tree():
+    """A test module lives in the folder of what it tests: ``tests/<package path>/``; only
+    the checks of the whole tree (this file) sit at the top."""
+    tests = ROOT / "tests"
+    packages = {p.relative_to(ROOT) for pkg in PACKAGES for p in [ROOT / pkg,
+                *(ROOT / pkg).rglob("*")] if p.is_dir() and (p / "__init__.py").is_file()}
+    folders = {f.parent.relative_to(tests) for f in tests.rglob("test_*.py")}
+    assert Path(".") in folders and folders - {Path(".")} <= packages
+    assert sorted(f.name for f in tests.glob("test_*.py")) == ["test_imports.py"]
+    assert {Path(p) for p in PACKAGES} <= folders  # every package has its tests' folder

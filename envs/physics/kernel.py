@@ -4,7 +4,7 @@
 installed (``backend="compiled"``, the default then) and in :mod:`envs.physics.dynamics`
 otherwise (``backend="numpy"``). Both forms compute the same model with the same
 arithmetic, term by term and in the same order (the docstrings of
-:mod:`envs.physics.dynamics` describe the forces); ``tests/test_kernel.py`` holds them
+:mod:`envs.physics.dynamics` describe the forces); ``tests/envs/physics/test_kernel.py`` holds them
 together on every named scenario and on random draws (state within 1e-10 relative after
 10 s, events at the same substep). Where they may differ is the last bit of ``exp``,
 ``asin``, ``sqrt`` and friends (NumPy's vector loops against the C library) and the time

@@ -13,7 +13,7 @@ autopilot; the task) is a :class:`Stateful` and names them in code:
 - ``FLEXIBLE``: prefixes of state names whose set may differ between two owners built
   alike (the simulator's per-copy parameters: those set so far).
 
-``tests/envs/test_stateful.py`` holds every owner to this: it steps a task, saves, steps
+``tests/envs/physics/test_stateful.py`` holds every owner to this: it steps a task, saves, steps
 on, restores, and fails on any attribute anywhere below the task that differs from what
 it was at the save and is not ``TRANSIENT``. Checkpoints (``training.state``) store
 :meth:`Stateful.state_dict` and nothing else of the environments.

@@ -18,7 +18,7 @@ import yaml
 
 from training.train import checkpoint_dir
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SMALL_PPO = {
     "algo": "ppo",
     "env": {"id": "MagLaunch/Landing-v0", "num_envs": 32,

@@ -25,7 +25,7 @@ from envs.scene import scene_description, scene_parts
 from evaluation import replay
 from evaluation.paper_cases import LANDING
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
                  "--disable-background-networking", "--disable-component-update",
@@ -402,7 +402,7 @@ def test_two_episodes_from_the_cli_page(browser, traj_files, tmp_path):
 
 def test_the_page_draws_the_scenes_part_list(browser, traj_files, tmp_path):
     # the viewer builds one mesh per part of meta.scene.parts, on its body; a part added to
-    # the list is drawn (the same list envs.render draws: tests/test_render.py)
+    # the list is drawn (the same list envs.render draws: tests/envs/test_render.py)
     more = _with_scene(traj_files[0], tmp_path / "more.traj.npz",
                        lambda s: s["parts"].append(BEACON))
     parts = load_trajectory(more).meta["scene"]["parts"]

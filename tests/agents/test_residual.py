@@ -187,7 +187,7 @@ def test_shipped_models_match_their_configs(name):
 
     from training.config import load_train_config
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     meta = json.loads((root / "agents" / "pretrained" / f"{name}.json").read_text())
     cfg = load_train_config(root / "configs" / f"{name.replace('-', '_')}.yaml")
     assert meta["algo"] == cfg.algo and meta["env_id"] == cfg.env.id

@@ -15,7 +15,7 @@ from agents.policies import PolicyError, make_policy
 from agents.rollout import run_landing
 from envs.recording import load_trajectory
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SMALL = {"scenario_pool": {"size": 48}}
 
 

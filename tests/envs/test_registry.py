@@ -11,7 +11,7 @@ import pytest
 import envs
 from envs import registry
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("envs", "agents", "training", "evaluation")
 
 

@@ -430,5 +430,5 @@ def test_loading_takeoff_does_not_load_the_landing_world():
             "'envs.scenarios', 'envs.wind', 'envs.autopilot', 'envs.approaches') "
             "if m in sys.modules))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       cwd=Path(__file__).resolve().parents[1], timeout=120)
+                       cwd=Path(__file__).resolve().parents[2], timeout=120)
     assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr
