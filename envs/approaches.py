@@ -44,7 +44,6 @@ import functools
 import hashlib
 import json
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -58,7 +57,6 @@ from envs.autopilot import (
     for_model,
 )
 from envs.config import CONFIGS, ConfigError, build, field_range, read_yaml
-from envs.files import atomic_write
 from envs.physics import LauncherParams, PhysicsModel, uav_flight_state
 from envs.physics.prediction import platform_altitude_m, predict_touchdown
 from envs.physics.trim import trim_glide
@@ -68,13 +66,13 @@ from envs.scenarios import (
     SensorSpec,
     Track,
     UAVStart,
-    cache_dir,
+    cache_load,
+    cache_save,
     check_spec,
-    concat_draws,
     named_scenarios,
     random_spec,
     scenario_data,
-    select_draws,
+    screen,
     suites,
 )
 
@@ -445,31 +443,6 @@ def _passive_touchdown(model: PhysicsModel, d: dict[str, Any], idx: np.ndarray, 
 
 
 # ---- sets -----------------------------------------------------------------------------------
-def _flat(sset: ApproachSet) -> dict[str, np.ndarray]:
-    arrays: dict[str, np.ndarray] = {"spec": np.array(sset.spec), "names": np.array(sset.names)}
-    for f in dataclasses.fields(sset):
-        v = getattr(sset, f.name)
-        if isinstance(v, dict):
-            arrays.update({f"{f.name}.{k}": a for k, a in v.items()})
-        elif f.name not in ("spec", "names"):
-            arrays[f.name] = v
-    return arrays
-
-
-def _unflat(arrays: dict[str, np.ndarray]) -> ApproachSet:
-    kw: dict[str, Any] = {"spec": str(arrays["spec"]),
-                          "names": tuple(str(x) for x in arrays["names"])}
-    for f in dataclasses.fields(ApproachSet):
-        if f.name in ("spec", "names"):
-            continue
-        if f.name in ("uav", "settings", "telemetry"):
-            pre = f"{f.name}."
-            kw[f.name] = {k[len(pre):]: v for k, v in arrays.items() if k.startswith(pre)}
-        else:
-            kw[f.name] = arrays[f.name]
-    return ApproachSet(**kw)
-
-
 def _cache_key(spec: str, params: LauncherParams, track: Track, seed: int, size: int,
                dt_s: float, defaults: AutopilotConfig, dist: ApproachDistribution,
                skids: bool) -> str:
@@ -483,29 +456,6 @@ def _cache_key(spec: str, params: LauncherParams, track: Track, seed: int, size:
     return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
 
-def _cache_path(key: str) -> Path:
-    return cache_dir() / f"approaches-{key}.npz"
-
-
-def _cache_load(key: str) -> ApproachSet | None:
-    path = _cache_path(key)
-    if not path.is_file():
-        return None
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            return _unflat({k: z[k] for k in z.files})
-    except (OSError, KeyError, ValueError, TypeError):
-        return None
-
-
-def _cache_save(key: str, sset: ApproachSet) -> None:
-    try:
-        cache_dir().mkdir(parents=True, exist_ok=True)
-        atomic_write(_cache_path(key), lambda fh: np.savez(fh, **_flat(sset)), "wb")
-    except OSError:
-        pass  # a cache that cannot be written only costs time
-
-
 def _as_set(spec: str, data: dict[str, Any]) -> ApproachSet:
     names = {f.name for f in dataclasses.fields(ApproachSet)}
     return ApproachSet(spec=spec, **{k: v for k, v in data.items() if k in names})
@@ -516,33 +466,23 @@ def _resolve_cached(spec: str, params: LauncherParams, track: Track, pool_seed: 
                     pool_size: int, dt_s: float, defaults: AutopilotConfig,
                     dist: ApproachDistribution, skids: bool) -> ApproachSet:
     if spec.startswith("random:") or spec == "default":
-        key = _cache_key(spec, params, track, pool_seed, pool_size, dt_s, defaults, dist,
-                         skids)
-        hit = _cache_load(key)
+        key = _cache_key(spec, params, track, pool_seed, pool_size, dt_s, defaults, dist, skids)
+        name = f"approaches-{key}.npz"
+        hit = cache_load(ApproachSet, name)
         if hit is not None:
             return hit
         seed, n = random_spec(spec, pool_seed, pool_size)
-        rng = np.random.default_rng(seed)
-        kept: list[dict[str, Any]] = []
-        count, drawn, rate = 0, 0, 0.5
-        for _ in range(50):
-            want = max(int((n - count) / max(rate, 0.05) * 1.2), 32)
-            batch, ok = _finish(params, track, _draw(dist, rng, min(want, 20_000), drawn,
-                                                     defaults), dt_s, False, skids)
-            drawn += len(batch["names"])
-            keep = np.flatnonzero(ok)[: n - count]
-            kept.append(select_draws(batch, keep))
-            count += keep.size
-            rate = max(int(ok.sum()), 1) / len(batch["names"])
-            if count >= n:
-                break
-        else:
+
+        def draw(rng: np.random.Generator, k: int, start: int) -> tuple[dict[str, Any], Any]:
+            return _finish(params, track, _draw(dist, rng, k, start, defaults), dt_s, False,
+                           skids)
+
+        data = screen(spec, n, seed, draw, 0.5, 0.05, 32, 20_000)
+        if data is None:
             raise ConfigError(f"scenario = {spec!r}: the distribution yields too few "
                               "approaches the UAV can fly and the cart can reach")
-        data = concat_draws(kept)
-        data["names"] = tuple(f"{spec}#{i}" for i in range(n))
         sset = _as_set(spec, data)
-        _cache_save(key, sset)
+        cache_save(name, sset)
         return sset
     all_suites = suites(V1_DIR)
     names = all_suites[spec] if spec in all_suites else [spec]

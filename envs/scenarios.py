@@ -345,69 +345,100 @@ def _cache_key(spec: str, params: LauncherParams, track: Track, seed: int, size:
     return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
 
-def _cache_load(key: str) -> ScenarioSet | None:
-    path = cache_dir() / f"draws-{key}.npz"
+def flat_set(sset: Any) -> dict[str, np.ndarray]:
+    """A scenario set as plain arrays by name (``field.key`` for a dict's), to save.
+
+    The set: a dataclass of arrays and dicts of arrays with ``spec`` and ``names``.
+    """
+    arrays: dict[str, np.ndarray] = {"spec": np.array(sset.spec), "names": np.array(sset.names)}
+    for f in dataclasses.fields(sset):
+        v = getattr(sset, f.name)
+        if isinstance(v, dict):
+            arrays.update({f"{f.name}.{k}": a for k, a in v.items()})
+        elif f.name not in ("spec", "names"):
+            arrays[f.name] = v
+    return arrays
+
+
+def unflat_set(cls: type, arrays: dict[str, np.ndarray]) -> Any:
+    """:func:`flat_set` back into ``cls``."""
+    kw: dict[str, Any] = {"spec": str(arrays["spec"]),
+                          "names": tuple(str(x) for x in arrays["names"])}
+    for f in dataclasses.fields(cls):
+        pre = f"{f.name}."
+        if f.name not in kw:
+            kw[f.name] = arrays[f.name] if f.name in arrays else {
+                k[len(pre):]: v for k, v in arrays.items() if k.startswith(pre)}
+    return cls(**kw)
+
+
+def cache_load(cls: type, name: str) -> Any | None:
+    """The set of ``cls`` cached as ``name`` (:func:`cache_dir`), or ``None``."""
+    path = cache_dir() / name
     if not path.is_file():
         return None
     try:
         with np.load(path, allow_pickle=False) as z:
-            return ScenarioSet(
-                spec=str(z["spec"]), names=tuple(str(x) for x in z["names"]),
-                uav={f: z[f"uav_{f}"] for f in UAV_FIELDS},
-                **{k: z[k] for k in ("drag_coefficient_0", "wind_mps", "w20_mps", "noise",
-                                     "delay_steps", "touchdown_x_m", "touchdown_y_m",
-                                     "touchdown_time_s")})
-    except (OSError, KeyError, ValueError):
+            return unflat_set(cls, {k: z[k] for k in z.files})
+    except (OSError, KeyError, ValueError, TypeError):
         return None
 
 
-def _cache_save(key: str, sset: ScenarioSet) -> None:
-    folder = cache_dir()
+def cache_save(name: str, sset: Any) -> None:
+    """Keep ``sset`` as ``name`` in :func:`cache_dir` (atomically; best effort)."""
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        arrays = {f"uav_{f}": v for f, v in sset.uav.items()}
-        arrays.update({k: getattr(sset, k) for k in (
-            "drag_coefficient_0", "wind_mps", "w20_mps", "noise", "delay_steps",
-            "touchdown_x_m", "touchdown_y_m", "touchdown_time_s")})
-        atomic_write(folder / f"draws-{key}.npz", lambda fh: np.savez(
-            fh, spec=np.array(sset.spec), names=np.array(sset.names), **arrays), "wb")
+        cache_dir().mkdir(parents=True, exist_ok=True)
+        atomic_write(cache_dir() / name, lambda fh: np.savez(fh, **flat_set(sset)), "wb")
     except OSError:
         pass  # a cache that cannot be written only costs time
+
+
+def screen(spec: str, n: int, seed: int, draw: Any, rate: float, floor: float, least: int,
+           most: int) -> dict[str, Any] | None:
+    """``n`` screened draws, named ``spec#i``; ``None`` when 50 batches are not enough.
+
+    ``draw(rng, k, start) -> (batch, accepted)``, in batches sized by the acceptance rate
+    so far (at least ``least``, at most ``most``, the rate taken as at least ``floor``).
+    """
+    rng = np.random.default_rng(seed)
+    kept: list[dict[str, Any]] = []
+    count, drawn = 0, 0
+    for _ in range(50):
+        want = max(int((n - count) / max(rate, floor) * 1.2), least)
+        batch, ok = draw(rng, min(want, most), drawn)
+        drawn += len(batch["names"])
+        keep = np.flatnonzero(ok)[: n - count]
+        kept.append(select_draws(batch, keep))
+        count += keep.size
+        rate = max(int(ok.sum()), 1) / len(batch["names"])
+        if count >= n:
+            data = concat_draws(kept)
+            data["names"] = tuple(f"{spec}#{i}" for i in range(n))
+            return data
+    return None
 
 
 @functools.lru_cache(maxsize=32)
 def _resolve_cached(spec: str, params: LauncherParams, track: Track, pool_seed: int,
                     pool_size: int) -> ScenarioSet:
     if spec.startswith("random:") or spec == "default":
-        key = _cache_key(spec, params, track, pool_seed, pool_size)
-        hit = _cache_load(key)
+        name = f"draws-{_cache_key(spec, params, track, pool_seed, pool_size)}.npz"
+        hit = cache_load(ScenarioSet, name)
         if hit is not None:
             return hit
         seed, n = random_spec(spec, pool_seed, pool_size)
         dist = load_distribution()
-        rng = np.random.default_rng(seed)
-        kept: list[dict[str, Any]] = []
-        count, drawn, rate = 0, 0, 0.1
-        for _ in range(50):
-            want = max(int((n - count) / max(rate, 0.02) * 1.2), 64)
-            batch = _finish(params, track, _draw(dist, rng, min(want, 50_000), drawn),
-                            SCREEN_DT_S)
-            drawn += len(batch["names"])
-            ok = np.flatnonzero(track.usable(batch["touchdown_x_m"],
-                                             batch["touchdown_y_m"]))[: n - count]
-            kept.append(select_draws(batch, ok))
-            count += ok.size
-            accepted = int(track.usable(batch["touchdown_x_m"], batch["touchdown_y_m"]).sum())
-            rate = max(accepted, 1) / len(batch["names"])
-            if count >= n:
-                break
-        else:
+
+        def draw(rng: np.random.Generator, k: int, start: int) -> tuple[dict[str, Any], Any]:
+            batch = _finish(params, track, _draw(dist, rng, k, start), SCREEN_DT_S)
+            return batch, track.usable(batch["touchdown_x_m"], batch["touchdown_y_m"])
+
+        data = screen(spec, n, seed, draw, 0.1, 0.02, 64, 50_000)
+        if data is None:
             raise ConfigError(f"scenario = {spec!r}: the distribution yields too few UAVs that "
                               "come down on the usable track")
-        data = concat_draws(kept)
-        data["names"] = tuple(f"{spec}#{i}" for i in range(n))
         sset = ScenarioSet(spec=spec, **{k: v for k, v in data.items() if k != "beneath"})
-        _cache_save(key, sset)
+        cache_save(name, sset)
         return sset
     all_suites = suites()
     names = all_suites[spec] if spec in all_suites else [spec]
