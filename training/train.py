@@ -404,8 +404,13 @@ def last_checkpoint(run: Path) -> Path | None:
     return ckpts[-1] if ckpts else None
 
 
-def train(cfg: TrainConfig, run: Path, resume: bool = False, progress: bool = True) -> Any:
-    """Train (or resume) into ``run``; returns the model."""
+def train(cfg: TrainConfig, run: Path, resume: bool = False, progress: bool = True,
+          command: str | None = None) -> Any:
+    """Train (or resume) into ``run``; returns the model.
+
+    ``config.yaml`` (and ``command``, appended to ``command.txt``) are written once the run
+    can go ahead: a refused resume leaves the run folder as it was.
+    """
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.utils import set_random_seed
@@ -446,6 +451,10 @@ def train(cfg: TrainConfig, run: Path, resume: bool = False, progress: bool = Tr
             info = pretrain(model, venv, cfg)
             _write_text(run / "pretrain.json", json.dumps(info, indent=2) + "\n")
             reset = False  # keep the environments where the expert left them
+    _write_text(run / "config.yaml", yaml.safe_dump(to_dict(cfg), sort_keys=False))
+    if command is not None:
+        with open(run / "command.txt", "a", encoding="utf-8") as fh:
+            fh.write(command + "\n")
     remaining = cfg.total_timesteps - int(model.num_timesteps)
     if remaining > 0:
         callback = make_callback(run, cfg, venv, state)
@@ -505,13 +514,11 @@ def main(argv: list[str] | None = None) -> int:
                 ap.error(f"--run-dir {run} already holds checkpoints: use --resume {run} or "
                          "another --run-dir")
         run.mkdir(parents=True, exist_ok=True)
-        _write_text(run / "config.yaml", yaml.safe_dump(to_dict(cfg), sort_keys=False))
         cmd = " ".join(shlex.quote(a) for a in [sys.executable, "-m", "training.train",
                                                   *(argv if argv is not None else sys.argv[1:])])
-        with open(run / "command.txt", "a", encoding="utf-8") as fh:
-            fh.write(cmd + "\n")
         t0 = time.perf_counter()
-        model = train(cfg, run, resume=args.resume is not None, progress=not args.no_progress)
+        model = train(cfg, run, resume=args.resume is not None, progress=not args.no_progress,
+                      command=cmd)
     except (ConfigError, PolicyError, ModelFileError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -214,3 +214,15 @@ def test_the_shaping_discount_is_the_learners_and_a_resume_keeps_the_task_settin
                  "env.kwargs.config.reward.effort=0.5"]) == 2
     err = capsys.readouterr().err
     assert "reward.effort = 0.5 (was 0.05)" in err and "changed since the run started" in err
+    assert "effort: 0.5" not in (run / "config.yaml").read_text()  # a refused resume: no trace
+    # a checkpoint whose task state does not fit the declared state (e.g. written before it
+    # was declared: other names) is refused, naming the names, instead of resuming inexactly
+    ckpt = sorted((run / "checkpoints").glob("step_*"))[-1] / "state.npz"
+    with np.load(ckpt) as z:
+        arrays = {("task.modes.phase" if k == "task.sim.modes.phase" else k): z[k]
+                  for k in z.files}
+    np.savez(ckpt, **arrays)
+    assert main(["--no-progress", "--resume", str(run)]) == 2
+    err = capsys.readouterr().err
+    assert "does not fit this run" in err and "missing ['sim.modes.phase']" in err
+    assert "unknown ['modes.phase']" in err
