@@ -2,17 +2,18 @@
 
 :class:`FrameRenderer` draws one instant of one copy from the geometry of
 :func:`envs.scene.scene_description` (the same description the replay viewer uses): the
-track bed, the two magnet rails with distance posts every ``post_spacing_m`` (labelled in
-metres, the usable-track ends in red where the scene gives them), the cart's and the UAV's
-parts (the scene's ``"parts"``, the list the viewer draws) and, while the UAV is captured,
-an arrow for the reaction force acting on it.
+parts of track, cart and UAV (the scene's ``"parts"``, the list the viewer draws: bed,
+rails, distance posts with their labels, the usable track's ends, cart, UAV) on a ground
+plane at ``ground_depth_m`` and, while the UAV is captured, an arrow for the reaction force
+acting on it.
 
 The sample is a mapping with the trajectory channel names of ``docs/replay.md`` for ONE
 instant: ``cart_pos_f`` (3,), ``cart_quat`` (4,), ``uav_pos_f`` (3,), ``uav_quat`` (4,),
-``phase`` (int: 0 attached, 1 free flight, 2 captured) and ``reaction_force_f`` (3,) [N];
-an optional ``t`` [s] is shown in the caption. Frames: ``f`` with x along the track, y to
-the right, z down, the rails' top surface at ``z = 0``; body geometry is relative to each
-body's centre of mass and the quaternions ``(w, x, y, z)`` rotate body vectors into ``f``.
+``phase`` (int: 0 attached, 1 free flight, 2 captured, 3 crashed) and ``reaction_force_f``
+(3,) [N]; an optional ``t`` [s] is shown in the caption. Frames: ``f`` with x along the
+track, y to the right, z down, the rails' top surface at ``z = 0``; body geometry is
+relative to each body's centre of mass and the quaternions ``(w, x, y, z)`` rotate body
+vectors into ``f``.
 
 How it draws: our own pinhole projection of shaded, back-face-culled quadrilaterals, cut
 into tiles and sorted far to near (painter's algorithm) into ONE reused
@@ -48,20 +49,19 @@ from matplotlib.patches import Polygon
 from matplotlib.transforms import IdentityTransform
 
 from envs.physics.frames import quat_to_matrix
-from envs.scene import scene_parts
+from envs.scene import drawn_parts
 
 #: camera names accepted by :class:`FrameRenderer`
 CAMERAS = ("side", "top")
 #: sample keys :meth:`FrameRenderer.render` needs
 SAMPLE_KEYS = ("cart_pos_f", "cart_quat", "uav_pos_f", "uav_quat", "phase",
                "reaction_force_f")
-PHASE_NAMES = {0: "attached", 1: "free flight", 2: "captured"}
+PHASE_NAMES = {0: "attached", 1: "free flight", 2: "captured", 3: "crashed"}
 
-#: RGB colours (0-1) of the track, the arrows and the text (the parts carry their own)
+#: RGB colours (0-1) of sky, ground, arrows and text (the parts carry their own)
 COLOURS = {
-    "sky": (0.80, 0.88, 0.96), "ground": (0.56, 0.66, 0.50), "bed": (0.56, 0.55, 0.52),
-    "rail": (0.42, 0.44, 0.50), "post": (0.95, 0.95, 0.95), "post_usable": (0.85, 0.15, 0.15),
-    "force": (0.85, 0.05, 0.45), "marker": (0.85, 0.05, 0.45), "text": (0.10, 0.10, 0.12),
+    "sky": (0.80, 0.88, 0.96), "ground": (0.56, 0.66, 0.50), "force": (0.85, 0.05, 0.45),
+    "marker": (0.85, 0.05, 0.45), "text": (0.10, 0.10, 0.12),
 }
 
 #: unit vector towards the light in f: from above (z down), a little behind and to the right
@@ -105,25 +105,29 @@ class _Mesh:
     """Quads with outward normals, base colours and draw layers, built box by box.
 
     Faces are cut into tiles no longer than ``tile`` so that sorting by the tiles' depth
-    draws touching boxes (a box on a plate, a wing on a fuselage) in the right order.
+    draws touching boxes (a box on a plate, a wing on a fuselage) in the right order; boxes
+    longer than ``segment`` along x (the rails) into segments for the same reason.
     """
 
-    def __init__(self, tile: float = np.inf) -> None:
-        self.tile = tile
+    def __init__(self, tile: float = np.inf, segment: float = np.inf) -> None:
+        self.tile, self.segment = tile, segment
         self._q: list[np.ndarray] = []
         self._n: list[np.ndarray] = []
         self._c: list[np.ndarray] = []
         self._layer: list[np.ndarray] = []
 
     def box(self, lo: Sequence[float], hi: Sequence[float], colour: Sequence[float],
-            faces: Sequence[int] | None = None, layer: int = 2) -> None:
-        q, n = _box(lo, hi)
-        for i in range(6) if faces is None else faces:
-            t = _tiles(q[i], self.tile) if np.isfinite(self.tile) else q[i][None]
-            self._q.append(t)
-            self._n.append(np.tile(n[i], (len(t), 1)))
-            self._c.append(np.tile(np.asarray(colour, float), (len(t), 1)))
-            self._layer.append(np.full(len(t), layer))
+            layer: int = 2) -> None:
+        n = max(1, int(np.ceil((hi[0] - lo[0]) / self.segment - 1e-9)))  # segments along x
+        edges = np.linspace(lo[0], hi[0], n + 1)
+        for k in range(n):  # the x faces at the box's ends only
+            q, normals = _box((edges[k], lo[1], lo[2]), (edges[k + 1], hi[1], hi[2]))
+            for i in (f for f in range(6) if not (f == 0 and k < n - 1 or f == 1 and k > 0)):
+                t = _tiles(q[i], self.tile) if np.isfinite(self.tile) else q[i][None]
+                self._q.append(t)
+                self._n.append(np.tile(normals[i], (len(t), 1)))
+                self._c.append(np.tile(np.asarray(colour, float), (len(t), 1)))
+                self._layer.append(np.full(len(t), layer))
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         if not self._q:
@@ -235,12 +239,13 @@ class FrameRenderer:
     # ---- geometry ---------------------------------------------------------------------
     def _build_geometry(self) -> None:
         cart, uav, track = self.scene["cart"], self.scene["uav"], self.scene["track"]
-        c = COLOURS
-        # cart (s frame) and UAV (b frame), from their centres of mass: the scene's parts,
-        # each where it is not inside an earlier part of its body (a box through the plate)
-        meshes = {"cart": _Mesh(tile=0.07), "uav": _Mesh(tile=0.09)}
-        drawn: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {"cart": [], "uav": []}
-        for p in self.scene["parts"] if "parts" in self.scene else scene_parts(self.scene):
+        # the scene's parts: cart (s) and UAV (b) from their centres of mass, in tiles; the
+        # track (f) in segments along x, what reaches below the rails' foot (bed, posts) drawn
+        # first; each part where it is not inside an earlier part of its body (a box, plate)
+        meshes = {"cart": _Mesh(tile=0.07), "uav": _Mesh(tile=0.09),
+                  "track": _Mesh(segment=max(1.0, float(track["length_m"]) / 400.0))}
+        drawn: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {b: [] for b in meshes}
+        for p in (parts := drawn_parts(self.scene)):
             if p["shape"] != "box":
                 raise ValueError(f"scene part {p['name']!r}: shape {p['shape']!r} is not 'box'")
             solid = np.asarray(p["min_m"], float), np.asarray(p["max_m"], float)
@@ -249,47 +254,17 @@ class FrameRenderer:
                 pieces = [q for a, b in pieces for q in _outside(a, b, lo, hi)]
             drawn[p["body"]].append(solid)
             for lo, hi in pieces:
-                meshes[p["body"]].box(lo, hi, p["colour"])
-        self._cart, self._uav = meshes["cart"].arrays(), meshes["uav"].arrays()
+                meshes[p["body"]].box(lo, hi, p["colour"], layer=1 if p["body"] == "track"
+                                      and hi[2] > track["rail_height_m"] + 1e-9 else 2)
+        self._cart, self._uav, self._track = (meshes[b].arrays() for b in ("cart", "uav", "track"))
         self._cart_radius = float(0.5 * np.hypot(cart["length_m"], cart["width_m"]))
         self._uav_radius = float(0.5 * max(uav["span_m"], uav["fuselage_length_m"]))
         self._contact_b = np.asarray(uav["contact_b"], float)
-        # track (f frame): bed (drawn first), rails in segments, distance posts
-        length_t = float(track["length_m"])
-        x_start = float(track.get("start_x_m", 0.0))  # where the rails begin in f
-        rails_y = [float(y) for y in track["rails_y_m"]]
-        rw, rh = float(track["rail_width_m"]), float(track["rail_height_m"])
-        seg = max(1.0, length_t / 400.0)
-        edges = x_start + np.append(np.arange(0.0, length_t, seg), length_t)
-        m = _Mesh()
-        half_bed = 0.5 * (max(rails_y) - min(rails_y)) + rw + 0.05
-        ymid = 0.5 * (max(rails_y) + min(rails_y))
-        for x0, x1 in zip(edges[:-1], edges[1:], strict=True):
-            m.box((x0, ymid - half_bed, rh), (x1, ymid + half_bed, rh + 0.02), c["bed"],
-                  faces=(2, 3, 5), layer=1)
-            for y in rails_y:
-                m.box((x0, y - rw / 2, 0.0), (x1, y + rw / 2, rh), c["rail"], faces=(2, 3, 5))
-        for y in rails_y:  # rail ends
-            m.box((x_start, y - rw / 2, 0.0), (x_start + length_t, y + rw / 2, rh), c["rail"],
-                  faces=(0, 1))
-        spacing = float(track["post_spacing_m"])
-        self._post_y = ymid - half_bed - 0.12  # on the far side from the side camera
-        self._post_h = 0.35
-        posts = list(np.arange(0.0, length_t + 1e-9, spacing)) if spacing > 0 else []
-        self._posts = [(x_start + float(x), f"{x:g} m") for x in posts]  # distance along
-        self._posts += [(float(x), "") for x in (track.get("usable_m") or [])]
-        for x, label in self._posts:
-            colour = c["post"] if label else c["post_usable"]
-            m.box((x - 0.02, self._post_y - 0.02, rh - self._post_h),
-                  (x + 0.02, self._post_y + 0.02, rh), colour)
-        depth = float(track.get("ground_depth_m", rh + 0.02))
-        if depth > rh + 0.02:  # the bed's sides down to the ground (simulated: crashes)
-            for x0, x1 in zip(edges[:-1], edges[1:], strict=True):
-                m.box((x0, ymid - half_bed, rh + 0.02), (x1, ymid + half_bed, depth), c["bed"],
-                      faces=(2, 3), layer=1)
-        self._track = m.arrays()
-        self._ground_z = max(depth, rh + 0.02)
-        self._rail_height = rh
+        self._ground_z = max(track.get("ground_depth_m", 0.0), track["rail_height_m"] + 0.02)
+        tagged = [p for p in parts if p.get("label")]  # distance posts: text above their top
+        self._tags = [p["label"] for p in tagged]
+        box = np.array([[p["min_m"], p["max_m"]] for p in tagged], float).reshape(-1, 2, 3)
+        self._tag_top, self._tag_foot = (np.c_[box.mean(1)[:, :2], box[:, k, 2]] for k in (0, 1))
 
     # ---- figure -----------------------------------------------------------------------
     def _build_figure(self) -> None:
@@ -333,12 +308,9 @@ class FrameRenderer:
         cart and UAV from the least distance (not below ``distance_m``) at which both, with
         a margin, lie inside 90 % of the field of view.
         """
-        if self.camera == "side":
-            fwd = np.array([0.0, -np.cos(_ELEVATION_RAD), np.sin(_ELEVATION_RAD)])
-            right = np.array([1.0, 0.0, 0.0])  # = fwd x up(-z): +x to the right
-        else:
-            fwd = np.array([0.0, 0.0, 1.0])  # straight down
-            right = np.array([1.0, 0.0, 0.0])
+        fwd = (np.array([0.0, -np.cos(_ELEVATION_RAD), np.sin(_ELEVATION_RAD)])
+               if self.camera == "side" else np.array([0.0, 0.0, 1.0]))  # top: straight down
+        right = np.array([1.0, 0.0, 0.0])  # side: = fwd x up(-z); +x to the right in both
         up = np.cross(right, fwd)
         rows = np.stack([right, up, fwd])
         d = self.distance_m
@@ -422,7 +394,7 @@ class FrameRenderer:
         self._polys.set_facecolor(face)
         self._polys.set_edgecolor(face)
 
-        self._draw_posts(cam, rows)
+        self._draw_tags(cam, rows)
         self._draw_markers(cam, rows, cart_p, uav_p)
         self._draw_force(cam, rows, uav_p, r_uav, force, phase)
         if self.show_caption:
@@ -444,23 +416,17 @@ class FrameRenderer:
         ok = pc[:, 2] >= _NEAR_M
         return self._project(np.where(ok[:, None], pc, 1.0)), ok
 
-    def _draw_posts(self, cam: np.ndarray, rows: np.ndarray) -> None:
-        """Distance labels above the posts that are large enough to read."""
-        labelled = [(x, s) for x, s in self._posts if s]
-        if not labelled:
+    def _draw_tags(self, cam: np.ndarray, rows: np.ndarray) -> None:
+        """The labels of the parts (the posts' distances) that are large enough to read."""
+        if not self._tags:
             return
-        xs = np.array([x for x, _ in labelled])
-        tops = np.stack([xs, np.full_like(xs, self._post_y),
-                         np.full_like(xs, self._rail_height - self._post_h)], axis=1)
-        foots = tops.copy()
-        foots[:, 2] = self._rail_height
-        uv_t, ok_t = self._points(cam, rows, tops)
-        uv_f, ok_f = self._points(cam, rows, foots)
+        uv_t, ok_t = self._points(cam, rows, self._tag_top)
+        uv_f, ok_f = self._points(cam, rows, self._tag_foot)
         size = np.hypot(*(uv_t - uv_f).T)
         show = (ok_t & ok_f & (size > 12.0) & (uv_t[:, 0] > 0) & (uv_t[:, 0] < self.width)
                 & (uv_t[:, 1] > 12) & (uv_t[:, 1] < self.height))
         for i in np.flatnonzero(show)[:24]:
-            self._labels.append((labelled[i][1], uv_t[i, 0], uv_t[i, 1] - 13.0, "center",
+            self._labels.append((self._tags[i], uv_t[i, 0], uv_t[i, 1] - 13.0, "center",
                                  COLOURS["text"]))
 
     def _draw_markers(self, cam: np.ndarray, rows: np.ndarray, cart: np.ndarray,

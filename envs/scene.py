@@ -10,7 +10,7 @@ environments' ``render_mode="rgb_array"`` (``envs/render.py``) both draw from it
 Values the physics does not carry (box size, rail size, fuselage length, tail) are display
 sizes, marked as such in :data:`DISPLAY` (the rails from P2's hardware description).
 
-``"parts"`` (:func:`scene_parts`) is the one list of the cart's and the UAV's parts that
+``"parts"`` (:func:`scene_parts`) is the one list of the parts of cart, UAV and track that
 both renderers draw as they are (the format and the choice of each part: ``docs/replay.md``).
 """
 
@@ -34,6 +34,8 @@ DISPLAY = {
 PART_COLOURS = {
     "plate": (0.80, 0.84, 0.90), "box": (0.16, 0.34, 0.70), "platform": (0.40, 0.42, 0.46),
     "fuselage": (0.96, 0.96, 0.94), "wing": (0.98, 0.55, 0.05), "tail": (0.90, 0.40, 0.05),
+    "bed": (0.56, 0.55, 0.52), "rail": (0.42, 0.44, 0.50), "post": (0.95, 0.95, 0.95),
+    "usable": (0.85, 0.15, 0.15),
 }
 
 
@@ -89,12 +91,23 @@ def scene_description(params: LauncherParams, track_length_m: float = 250.0,
     return scene
 
 
-def scene_parts(scene: dict[str, Any]) -> list[dict[str, Any]]:
-    """The parts of cart and UAV from ``scene``'s dimensions (table: ``docs/replay.md``)."""
-    def part(name: str, body: str, colour: str, lo: Any, hi: Any, own: bool = False) -> dict:
-        return {"name": name, "body": body, "shape": "box", "min_m": list(lo),
-                "max_m": list(hi), "colour": list(PART_COLOURS[colour]), "episode_colour": own}
+def part(name: str, body: str, colour: str, lo: Any, hi: Any, own: bool = False,
+         label: str | None = None) -> dict[str, Any]:
+    """One part (a box from corner ``lo`` to ``hi``; the format: ``docs/replay.md``)."""
+    p = {"name": name, "body": body, "shape": "box", "min_m": [float(c) for c in lo],
+         "max_m": [float(c) for c in hi], "colour": list(PART_COLOURS[colour]),
+         "episode_colour": own}
+    return p if label is None else {**p, "label": label}
 
+
+def drawn_parts(scene: dict[str, Any]) -> list[dict[str, Any]]:
+    """``scene["parts"]``; an older file's from its dimensions (all, or the track's)."""
+    parts = scene.get("parts") or scene_parts(scene)
+    return parts if any(p["body"] == "track" for p in parts) else [*parts, *track_parts(scene)]
+
+
+def scene_parts(scene: dict[str, Any]) -> list[dict[str, Any]]:
+    """The parts of cart, UAV and track from ``scene``'s dimensions (``docs/replay.md``)."""
     cart, uav = scene["cart"], scene["uav"]
     (cx, cy, cz), (bx, by, bz) = cart["centre_s"], cart["box_size_m"]
     hl, hw, hh = (0.5 * cart[k] for k in ("length_m", "width_m", "height_m"))
@@ -119,4 +132,25 @@ def scene_parts(scene: dict[str, Any]) -> list[dict[str, Any]]:
         part("tailplane", "uav", "tail", (tail, -0.19 * span, zc - 0.6 * fh - 0.012),
              (tail + 0.4 * chord, 0.19 * span, zc - 0.6 * fh)),
         part("fin", "uav", "tail", (tail, -0.006, zc - fh - 0.17),
-             (tail + 0.36 * chord, 0.006, zc - fh), True)]
+             (tail + 0.36 * chord, 0.006, zc - fh), True), *track_parts(scene)]
+
+
+def track_parts(scene: dict[str, Any]) -> list[dict[str, Any]]:
+    """The track's parts in ``f`` from ``scene["track"]``: bed, rails, posts on the left."""
+    tr = scene["track"]
+    x0, x1 = float(tr.get("start_x_m", 0.0)), float(tr.get("start_x_m", 0.0)) + tr["length_m"]
+    rw, rh, ys = tr["rail_width_m"], tr["rail_height_m"], tr["rails_y_m"]
+    yc, half = 0.5 * (min(ys) + max(ys)), 0.5 * tr.get("bed_width_m", DISPLAY["bed_width_m"])
+    ground = max(tr.get("ground_depth_m", rh), rh + 0.02)  # the bed's and the posts' foot
+    parts = [part("bed", "track", "bed", (x0, yc - half, rh), (x1, yc + half, ground)),
+             *(part(f"rail {k + 1}", "track", "rail", (x0, y - rw / 2, 0.0), (x1, y + rw / 2, rh))
+               for k, y in enumerate(ys))]
+    step, yp = tr["post_spacing_m"], yc - half - 0.12
+    posts = {round(x0 + k * step, 6): f"{k * step:g} m"  # labelled with the distance along
+             for k in range(int(tr["length_m"] / step + 1e-9) + 1)} if step > 0 else {}
+    usable = dict(zip((round(x, 6) for x in tr.get("usable_m") or ()),
+                      ("usable start", "usable end"), strict=False))
+    return parts + [  # one post at a place; red where the usable track ends
+        part(usable.get(x, f"post {posts.get(x)}"), "track", "usable" if x in usable else "post",
+             (x - 0.02, yp - 0.02, rh - 0.35), (x + 0.02, yp + 0.02, ground), label=posts.get(x))
+        for x in sorted({*posts, *usable})]

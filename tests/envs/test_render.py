@@ -7,9 +7,9 @@ import copy
 import numpy as np
 import pytest
 
-from envs.physics import load_params
-from envs.render import CAMERAS, SAMPLE_KEYS, FrameRenderer
-from envs.scene import scene_description, scene_parts
+from envs.physics import Phase, load_params
+from envs.render import CAMERAS, PHASE_NAMES, SAMPLE_KEYS, FrameRenderer
+from envs.scene import DISPLAY, PART_COLOURS, drawn_parts, scene_description, scene_parts
 
 SCENE = scene_description(load_params("gabriel", warn=False), 250.0, usable=(5.0, 200.0))
 X0 = 20.0
@@ -167,11 +167,10 @@ def _bounds(part):
 def test_scene_parts_follow_the_physics_geometry():
     # the drawing docs/replay.md chose for each part, from the gabriel parameter set
     parts = {p["name"]: p for p in SCENE["parts"]}
-    assert list(parts) == ["plate", "box 1", "box 2", "box 3", "box 4", "platform",
-                           *(f"platform post {k}" for k in range(1, 5)),
-                           "fuselage", "wing", "tailplane", "fin"]
-    assert {p["body"] for p in SCENE["parts"][:10]} == {"cart"}
-    assert {p["body"] for p in SCENE["parts"][10:]} == {"uav"}
+    assert list(parts)[:14] == ["plate", "box 1", "box 2", "box 3", "box 4", "platform",
+                                *(f"platform post {k}" for k in range(1, 5)),
+                                "fuselage", "wing", "tailplane", "fin"]
+    assert [p["body"] for p in SCENE["parts"]] == ["cart"] * 10 + ["uav"] * 4 + ["track"] * 30
     cart, uav = SCENE["cart"], SCENE["uav"]
     for k, b in enumerate(cart["boxes_s"]):  # up from the physics' bottom-face centres
         lo, hi = _bounds(parts[f"box {k + 1}"])
@@ -189,23 +188,65 @@ def test_scene_parts_follow_the_physics_geometry():
     assert (lo[0], hi[0]) == pytest.approx((-0.75 * uav["chord_m"], 0.25 * uav["chord_m"]))
     assert hi[1] - lo[1] == pytest.approx(uav["span_m"])
     assert 0.5 * (lo[2] + hi[2]) == pytest.approx(-0.018 * length)
-    # a scene without "parts" (an older file) gets the same list from its dimensions
-    assert scene_parts({k: v for k, v in SCENE.items() if k != "parts"}) == SCENE["parts"]
+    # a scene without "parts" (an older file) gets the same list from its dimensions, one
+    # recorded before the track's parts gets those
+    old = {k: v for k, v in SCENE.items() if k != "parts"}
+    assert scene_parts(old) == drawn_parts(old) == SCENE["parts"]
+    assert drawn_parts({**SCENE, "parts": SCENE["parts"][:14]}) == SCENE["parts"]
+
+
+def test_track_parts_follow_the_scenes_track():
+    # bed, rails and posts (docs/replay.md, "The part list"): from the track's dimensions
+    track = [p for p in SCENE["parts"] if p["body"] == "track"]
+    tr, parts = SCENE["track"], {p["name"]: p for p in track}
+    assert [p["name"] for p in track[:3]] == ["bed", "rail 1", "rail 2"]
+    lo, hi = _bounds(parts["bed"])  # P2's 0.4 m base, from the rails' foot to the ground
+    np.testing.assert_allclose([lo[1:], hi[1:]], [[-0.2, 0.01], [0.2, 0.3]], atol=1e-12)
+    assert (lo[0], hi[0]) == (0.0, 250.0) and DISPLAY["bed_width_m"] == 0.4
+    for k, y in enumerate(tr["rails_y_m"]):
+        lo, hi = _bounds(parts[f"rail {k + 1}"])
+        np.testing.assert_allclose([lo, hi], [[0.0, y - 0.0255, 0.0], [250.0, y + 0.0255, 0.01]])
+    # a post every 10 m, left of the bed, 0.35 m above the rails' foot, standing on the ground;
+    # the usable track's ends are red posts among them (one post where both fall together)
+    posts = track[3:]
+    assert [p["name"] for p in posts] == [
+        "post 0 m", "usable start", *(f"post {10 * k} m" for k in range(1, 20)), "usable end",
+        *(f"post {10 * k} m" for k in range(21, 26))]
+    for p in posts:
+        lo, hi = _bounds(p)
+        x = 0.5 * (lo[0] + hi[0])  # labelled with the distance along the track (on the grid)
+        assert p.get("label") == (f"{x:.0f} m" if abs(x - 10 * round(x / 10)) < 1e-9 else None)
+        assert 0.5 * (lo[1] + hi[1]) == pytest.approx(-0.32)
+        assert hi[0] - lo[0] == pytest.approx(0.04)
+        assert (lo[2], hi[2]) == pytest.approx((0.01 - 0.35, 0.3))
+        assert p["colour"] == list(PART_COLOURS["usable" if "usable" in p["name"] else "post"])
+    assert _bounds(parts["usable end"])[0][0] == pytest.approx(199.98)
+    takeoff = scene_description(load_params("gabriel", warn=False), 30.0, (0.0, 30.0))
+    posts = [p for p in takeoff["parts"] if p["body"] == "track"][3:]
+    assert [(p["name"], p.get("label"), round(p["min_m"][0] + 0.02, 9)) for p in posts] == [
+        ("usable start", "0 m", 0.0), ("post 10 m", "10 m", 10.0), ("post 20 m", "20 m", 20.0),
+        ("usable end", "30 m", 30.0)]
 
 
 def test_each_part_of_the_scene_is_drawn_on_its_body():
-    # the meshes hold exactly the parts' colours, each part on its own body
+    # the meshes hold exactly the parts' colours, each part on its own body (the track: f)
     r = FrameRenderer(SCENE, width=64, height=48)
-    for body, mesh in (("cart", r._cart), ("uav", r._uav)):
+    meshes = {"cart": r._cart, "uav": r._uav, "track": r._track}
+    for body, mesh in meshes.items():
         want = {tuple(p["colour"]) for p in SCENE["parts"] if p["body"] == body}
         assert {tuple(c) for c in mesh[2]} == want, body
     for k, part in enumerate(SCENE["parts"]):
         scene = copy.deepcopy(SCENE)
         scene["parts"][k]["colour"] = [0.0, 1.0, 0.0]
         r = FrameRenderer(scene, width=64, height=48)
-        mine, other = (r._cart, r._uav) if part["body"] == "cart" else (r._uav, r._cart)
-        assert np.all(mine[2] == [0.0, 1.0, 0.0], axis=1).sum() > 0, part["name"]
-        assert not np.all(other[2] == [0.0, 1.0, 0.0], axis=1).any(), part["name"]
+        for body, mesh in {"cart": r._cart, "uav": r._uav, "track": r._track}.items():
+            green = np.all(mesh[2] == [0.0, 1.0, 0.0], axis=1)
+            assert green.any() == (body == part["body"]), (part["name"], body)
+    # the labels drawn are the parts' labels, above each labelled part's top
+    assert r._tags == [p["label"] for p in SCENE["parts"] if p.get("label")]
+    tops = [[0.5 * (p["min_m"][0] + p["max_m"][0]), 0.5 * (p["min_m"][1] + p["max_m"][1]),
+             p["min_m"][2]] for p in SCENE["parts"] if p.get("label")]
+    np.testing.assert_allclose(r._tag_top, tops, atol=1e-12)
 
 
 def cyan(img):
@@ -227,3 +268,27 @@ def test_a_part_added_to_the_scene_is_drawn(side):
     scene["parts"][-1]["shape"] = "sphere"
     with pytest.raises(ValueError, match="'beacon': shape 'sphere' is not 'box'"):
         FrameRenderer(scene)
+
+
+def test_the_track_drawn_is_the_scenes_track_list(side):
+    # a track part added to the list is drawn where the list puts it (f: it stays when the
+    # cart moves); without the posts in the list no post is drawn
+    scene = copy.deepcopy(SCENE)
+    scene["parts"].append({"name": "beacon", "body": "track", "shape": "box",
+                           "min_m": [X0 - 0.5, -0.05, -0.4], "max_m": [X0 - 0.4, 0.05, -0.3],
+                           "colour": [0.0, 0.8, 0.8], "episode_colour": False})
+    r = FrameRenderer(scene, camera="side", target_f=(X0, 0.0, -0.05))
+    np.testing.assert_allclose(centroid(cyan(r.render(sample()))),
+                               centroid(cyan(r.render(sample(cart_x=X0 + 0.4)))), atol=0.5)
+    white = side.render(sample(cart_x=X0 + 3.0))  # the post at 20 m, the cart out of view
+    bare = copy.deepcopy(SCENE)
+    bare["parts"] = [p for p in SCENE["parts"] if "post" not in p["name"] or p["body"] != "track"]
+    img = FrameRenderer(bare, camera="side", target_f=(X0, 0.0, -0.05)).render(
+        sample(cart_x=X0 + 3.0))
+    gone = np.any(white != img, axis=2)
+    assert (white[gone].min(axis=1) > 150).sum() > 100  # the post's white (and its label)
+
+
+def test_every_phase_has_a_caption_name():
+    assert PHASE_NAMES == {int(p): n for p, n in zip(Phase, ("attached", "free flight", "captured",
+                                                             "crashed"), strict=True)}
