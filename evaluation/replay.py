@@ -37,7 +37,7 @@ import numpy as np
 
 from envs.physics import load_params
 from envs.recording import Trajectory, TrajectoryFormatError, json_default, load_trajectory
-from envs.scene import scene_description, scene_parts
+from envs.scene import drawn_parts, scene_description
 from evaluation.io import atomic_write
 
 VIEWER_DIR = Path(__file__).resolve().parent / "viewer"
@@ -110,7 +110,7 @@ def _check(traj: Trajectory, name: str) -> None:
 
 
 def _scene(traj: Trajectory, name: str) -> dict[str, Any]:
-    """The episode's scene: ``meta["scene"]`` (else from ``meta["params"]``), with parts."""
+    """The episode's scene: ``meta["scene"]`` (else from ``meta["params"]``), all its parts."""
     scene = traj.meta.get("scene")
     if scene is None and traj.meta.get("params"):
         try:
@@ -121,7 +121,7 @@ def _scene(traj: Trajectory, name: str) -> dict[str, Any]:
     if not isinstance(scene, dict) or any(k not in scene for k in _SCENE_KEYS):
         raise ReplayInputError(f"{name}: meta['scene'] is missing or incomplete (needs "
                                f"{list(_SCENE_KEYS)}; see envs.scene.scene_description)")
-    return scene if "parts" in scene else {**scene, "parts": scene_parts(scene)}  # older files
+    return {**scene, "parts": drawn_parts(scene)}  # older files: from the scene's dimensions
 
 
 # ---- page -------------------------------------------------------------------------------

@@ -11,10 +11,11 @@
 // height up, lateral towards the viewer's right when looking along the track). Bodies are
 // groups inside fRoot posed directly with the file's position and quaternion; their meshes
 // are meta.scene.parts (envs/scene.py, the list rgb_array draws too), boxes in the body
-// frames (cart s, UAV b: x forward, z down) relative to the body's centre of mass.
+// frames (cart s, UAV b: x forward, z down) relative to the body's centre of mass; the
+// track's parts (bed, rails, posts) are boxes in f.
 // fToWorld() is the same mapping for camera poses.
 //
-// Several episodes: episode k gets its own track copy (rails, posts), cart and UAV in a lane
+// Several episodes: episode k gets its own track copy (the track's parts), cart and UAV in a lane
 // shifted by k * laneSpacing to the right (+y_f). The episode selector chooses which one the
 // panel, the plots and the cameras follow. All episodes share one clock starting at each
 // episode's t = 0; an episode that is shorter holds its last sample.
@@ -75,7 +76,7 @@
     return {
       index: k, label: e.label, meta: e.meta, scene: e.meta.scene, n: n, ch: ch,
       reaction: reaction, duration: ch.t[n - 1], color: COLORS[k % COLORS.length],
-      laneY: 0, lane: null, cart: null, uav: null, arrows: null, shadow: null, tag: null,
+      laneY: 0, lane: null, track: null, cart: null, uav: null, arrows: null, shadow: null, tag: null,
       reactionShown: false,
     };
   });
@@ -193,45 +194,9 @@
     return s;
   }
 
-  const matRail = lambert("#6e4b4b");
-  const matPost = lambert("#f4f4f4");
-  const matBed = lambert("#8e8c85");
-
-  /** Rails, distance posts and usable-track markers of one lane (f coordinates). */
-  function buildTrack(ep, lane) {
-    const tr = ep.scene.track;
-    const L = tr.length_m, w = tr.rail_width_m, h = tr.rail_height_m;
-    const x0 = tr.start_x_m || 0;  // where the rails begin in f (older files: 0)
-    for (const y of tr.rails_y_m) lane.add(box([L, w, h], [x0 + L / 2, y, h / 2], matRail));
-    if (tr.ground_depth_m > h) {  // the track's bed, from the rails' foot down to the ground
-      const ys = tr.rails_y_m, yc = (Math.max.apply(null, ys) + Math.min.apply(null, ys)) / 2;
-      const d = tr.ground_depth_m - h;
-      lane.add(box([L, tr.bed_width_m || 0.4, d], [x0 + L / 2, yc, h + d / 2], matBed));
-    }
-    // posts right of the track: the side-looking cameras stand on its left
-    const yPost = Math.max.apply(null, tr.rails_y_m) + 1.2;
-    const spacing = tr.post_spacing_m;
-    for (let k = 0; k * spacing <= L + 1e-9; k++) {  // labelled with the distance along
-      const x = x0 + k * spacing;
-      lane.add(box([0.05, 0.05, 1.0], [x, yPost, h - 0.5], matPost));
-      const s = textSprite((k * spacing).toFixed(0) + " m", 0.25, "#1d232a", "rgba(255,255,255,0.85)");
-      s.position.set(x, yPost, h - 1.2);
-      lane.add(s);
-    }
-    if (tr.usable_m) {
-      const ys = tr.rails_y_m, width = Math.max.apply(null, ys) - Math.min.apply(null, ys) + 0.4;
-      const yc = (Math.max.apply(null, ys) + Math.min.apply(null, ys)) / 2;
-      tr.usable_m.forEach(function (x, k) {
-        lane.add(box([0.06, width, 0.01], [x, yc, -0.006], lambert(k === 0 ? "#2ca02c" : "#d62728")));
-        const s = textSprite(k === 0 ? "usable start" : "usable end", 0.25, "#1d232a", "rgba(255,255,255,0.85)");
-        s.position.set(x, yPost, h - 1.55);
-        lane.add(s);
-      });
-    }
-  }
-
   /** One body's parts of meta.scene.parts (boxes min_m-max_m in the body frame from its
-   * centre of mass: cart s, UAV b); parts marked episode_colour in the episode's colour. */
+   * centre of mass: cart s, UAV b; the track in f); parts marked episode_colour in the
+   * episode's colour, a part's label (the posts' distances) 0.1 m above its top. */
   function buildBody(parts, body, color) {
     const g = new THREE.Group();
     for (const p of parts.filter(function (q) { return q.body === body; })) {
@@ -243,6 +208,12 @@
         [0, 1, 2].map(function (k) { return (lo[k] + hi[k]) / 2; }), lambert(c));
       m.name = p.name;
       g.add(m);
+      if (p.label) {
+        const s = textSprite(p.label, 0.12, "#1d232a", "rgba(255,255,255,0.85)");
+        s.name = p.label;
+        s.position.set((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2] - 0.1);
+        g.add(s);
+      }
     }
     return g;
   }
@@ -269,10 +240,10 @@
     const lane = new THREE.Group();
     lane.position.set(0, ep.laneY, 0);
     fRoot.add(lane);
-    buildTrack(ep, lane);
+    ep.track = buildBody(ep.scene.parts, "track", ep.color);
     ep.cart = buildBody(ep.scene.parts, "cart", ep.color);
     ep.uav = buildBody(ep.scene.parts, "uav", ep.color);
-    lane.add(ep.cart, ep.uav);
+    lane.add(ep.track, ep.cart, ep.uav);
     ep.arrows = { vel: arrow(0x1f77b4), bodyX: arrow(0xd62728), reaction: arrow(0x9400d3) };
     lane.add(ep.arrows.vel, ep.arrows.bodyX, ep.arrows.reaction);
     // blob shadow on the ground under the UAV (helps to judge its height)
@@ -373,11 +344,11 @@
         const eye = new THREE.Vector3(pC.x - 6, ep.laneY, -1.2);
         return { eye: eye, target: eye.clone().add(new THREE.Vector3(1, 0, 0.08)), up: up };
       }
-      case "nose": {  // above the nose, looking forward along the body x axis, rolling with it
-        const q = quat(ep.ch.uav_quat, i), su = ep.scene.uav;
-        const L = su.fuselage_length_m;
-        const off = new THREE.Vector3(su.reference_b[0] + 0.35 * L, 0, su.reference_b[2] - 0.09 * L - 0.12);
-        const eye = off.applyQuaternion(q).add(pU);
+      case "nose": {  // 0.12 m above the fuselage part's front face, looking forward along
+        // the body x axis, rolling with it
+        const q = quat(ep.ch.uav_quat, i);
+        const fus = ep.scene.parts.find(function (p) { return p.name === "fuselage"; });
+        const eye = new THREE.Vector3(fus.max_m[0], 0, fus.min_m[2] - 0.12).applyQuaternion(q).add(pU);
         const a = 6 / DEG;  // looking 6 deg below the body axis
         const dir = new THREE.Vector3(Math.cos(a), 0, Math.sin(a)).applyQuaternion(q);
         return { eye: eye, target: eye.clone().add(dir.multiplyScalar(10)),
@@ -684,6 +655,9 @@
     refresh();
   }
 
+  function names(group, kind) {
+    return group.children.filter(function (m) { return m[kind]; }).map(function (m) { return m.name; });
+  }
   function state() {
     const p = new THREE.Vector3(), d = new THREE.Vector3();
     camera.getWorldPosition(p);
@@ -696,9 +670,9 @@
       cameraPosition: p.toArray(), cameraDirection: d.toArray(), frames: view.frames,
       reactionArrow: !!episodes[view.episode].reactionShown,
       parts: episodes.map(function (e) {  // the part meshes drawn, per episode and body
-        return { cart: e.cart.children.map(function (m) { return m.name; }),
-          uav: e.uav.children.map(function (m) { return m.name; }) };
+        return { cart: names(e.cart, "isMesh"), uav: names(e.uav, "isMesh"), track: names(e.track, "isMesh") };
       }),
+      labels: episodes.map(function (e) { return names(e.track, "isSprite"); }),  // the posts' texts
       vr: view.vr, webgl2: !!(renderer && renderer.capabilities.isWebGL2),
     };
   }

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from envs.physics import LauncherSim, Phase, load_params, rest_state, uav_flight_state
+from envs.physics.frames import quat_to_matrix
 from envs.physics.prediction import predict_touchdown
 from envs.recording import TrajectoryRecorder, load_trajectory, save_trajectory
 from envs.scene import scene_description, scene_parts
@@ -171,17 +172,20 @@ BEACON = {"name": "beacon", "body": "cart", "shape": "box", "min_m": [-0.15, -0.
 
 
 def test_page_carries_the_part_list(tmp_path, traj_files):
-    # the page holds the scene's parts as recorded; a file recorded before the part list
-    # gets them from its scene's dimensions (all else in the scene as recorded)
+    # the page holds the scene's parts as recorded; a file recorded before the part list, or
+    # before the track's parts, gets them from its scene's dimensions (all else as recorded)
     scene = load_trajectory(traj_files[0]).meta["scene"]
-    assert scene["parts"] == scene_parts(scene) and len(scene["parts"]) == 14
+    assert scene["parts"] == scene_parts(scene) and len(scene["parts"]) == 43
+    assert [p["body"] for p in scene["parts"]] == ["cart"] * 10 + ["uav"] * 4 + ["track"] * 29
     old = _with_scene(traj_files[0], tmp_path / "old.traj.npz", lambda s: s.pop("parts"))
+    mid = _with_scene(traj_files[0], tmp_path / "mid.traj.npz",
+                      lambda s: s.update(parts=s["parts"][:14]))
     more = _with_scene(traj_files[0], tmp_path / "more.traj.npz",
                        lambda s: s["parts"].append(BEACON))
-    data = replay.read_page_data(replay.build_viewer([old, more], tmp_path / "v.html"))
+    data = replay.read_page_data(replay.build_viewer([old, mid, more], tmp_path / "v.html"))
     got = [e["meta"]["scene"] for e in data["episodes"]]
-    assert got[0] == scene
-    assert got[1] == {**scene, "parts": [*scene["parts"], BEACON]}
+    assert got[0] == got[1] == scene
+    assert got[2] == {**scene, "parts": [*scene["parts"], BEACON]}
 
 
 def test_labels_cannot_break_out_of_the_page(tmp_path, traj_files):
@@ -401,8 +405,9 @@ def test_two_episodes_from_the_cli_page(browser, traj_files, tmp_path):
 
 
 def test_the_page_draws_the_scenes_part_list(browser, traj_files, tmp_path):
-    # the viewer builds one mesh per part of meta.scene.parts, on its body; a part added to
-    # the list is drawn (the same list envs.render draws: tests/envs/test_render.py)
+    # the viewer builds one mesh per part of meta.scene.parts, on its body (the track's too,
+    # with the posts' labels); a part added to the list is drawn (the same list envs.render
+    # draws: tests/envs/test_render.py); the nose camera stands above the fuselage's front
     more = _with_scene(traj_files[0], tmp_path / "more.traj.npz",
                        lambda s: s["parts"].append(BEACON))
     parts = load_trajectory(more).meta["scene"]["parts"]
@@ -411,14 +416,23 @@ def test_the_page_draws_the_scenes_part_list(browser, traj_files, tmp_path):
         v = Viewer(browser, replay.build_viewer([path], tmp_path / f"{path.stem}.html"))
         try:
             v.scrub(0.0)
-            drawn = v.state()["parts"]
+            drawn, labels = v.state()["parts"], v.state()["labels"]
             shots.append(v.canvas_png())
+            v.page.evaluate("window.maglaunchViewer.setCamera('nose')")
+            nose = np.array(v.state()["cameraPosition"])
             assert v.errors == []
         finally:
             v.close()
     assert drawn == [{body: [p["name"] for p in parts if p["body"] == body]
-                      for body in ("cart", "uav")}]
-    assert drawn[0]["cart"][-1] == "beacon"
+                      for body in ("cart", "uav", "track")}]
+    assert drawn[0]["cart"][-1] == "beacon" and drawn[0]["track"][:3] == ["bed", "rail 1", "rail 2"]
+    assert labels == [[p["label"] for p in parts if p.get("label")]] and labels[0][:2] == ["0 m",
+                                                                                          "10 m"]
+    fus = next(p for p in parts if p["name"] == "fuselage")  # 0.12 m above its front face
+    at = load_trajectory(more).at(0.0)
+    eye = np.array(quat_to_matrix(tuple(float(c) for c in at["uav_quat"]))).reshape(3, 3) @ [
+        fus["max_m"][0], 0.0, fus["min_m"][2] - 0.12] + at["uav_pos_f"]
+    np.testing.assert_allclose(nose, [eye[0], -eye[2], eye[1]], atol=1e-5)  # f to three.js
     r, g, b = (shots[1][..., k].astype(int) - shots[0][..., k].astype(int) for k in range(3))
     assert ((r < -40) & (g >= -10) & (b > 0)).sum() > 200  # cyan where the beacon is
 
