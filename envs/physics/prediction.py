@@ -197,7 +197,8 @@ class UavFlight:
             down = self.live & (qty.uav_lowest_point_z_f(_full(y), m) >= m.ground_z)
             self.crashed |= down
             self.live &= ~down
-        self.live &= ~(qty.point_f(y, m.contact_rel)[0] > x_max)
+        if np.isfinite(x_max).any():
+            self.live &= ~(qty.point_f(y, m.contact_rel)[0] > x_max)
         move = self.live & (self.t < t_max)
         if not move.any():
             return False
