@@ -764,9 +764,7 @@ class LandingTask(Task):
                     res["airspeed_error_mps"][hit] = np.where(flown, pilot.speed_err[hit], np.nan)
                 done[hit] = True
             dry.step(self.dt, height, speed)
-            full = np.zeros((26, k))
-            full[UAV] = y
-            ground = ~done & (qty.uav_lowest_point_z_f(full, model) >= model.ground_z)
+            ground = ~done & flight.on_ground()
             res["crashed"] |= ground  # a wing tip or skid on the ground before the plane
             done |= ground
             flight.live &= ~ground

@@ -131,6 +131,7 @@ class UavFlight:
         self.t_hit = np.full(n, np.nan)
         self.crashed = np.zeros(n, dtype=bool)
         self.plane = kernel.per_copy(plane, (n,))
+        self._full = np.zeros((26, n))  # a full state around the UAV rows, for quantities
         self.controller = controller
         self.act = Actuators(model)
         if controls0 is not None:
@@ -161,6 +162,11 @@ class UavFlight:
             return -qty.point_f(uav, model.contact_rel)[2] - self.plane[idx]
         r, (sx, sy, sz) = qty.quat_to_matrix(tuple(uav[3:7])), model.skid_rel
         return -(uav[2] + r[6] * sx + r[7] * sy + r[8] * sz).max(axis=0) - self.plane[idx]
+
+    def on_ground(self) -> np.ndarray:
+        """Copies whose skid or wing tip touches the ground now."""
+        self._full[13:] = self.uav
+        return qty.uav_lowest_point_z_f(self._full, self.model) >= self.model.ground_z
 
     def fly(self, wind: Any, steps: int, *, stop_below: bool = False, x_max: Any = np.inf,
             ground: bool = False, t_max: float = np.inf) -> np.ndarray:
@@ -194,7 +200,7 @@ class UavFlight:
         if stop_below:
             self.live &= self.h_prev > 0.0
         if ground:
-            down = self.live & (qty.uav_lowest_point_z_f(_full(y), m) >= m.ground_z)
+            down = self.live & self.on_ground()
             self.crashed |= down
             self.live &= ~down
         if np.isfinite(x_max).any():
@@ -204,11 +210,12 @@ class UavFlight:
             return False
         controls = None
         if self.controller is not None:  # held copies keep their memory and actuators
-            memory, position = self.controller.memory.copy(), self.act.position.copy()
+            held = np.flatnonzero(~move)
+            memory, position = self.controller.memory[:, held], self.act.position[:, held]
             cmd = self.controller.command(self.t, y, wind, dt, None)
             controls = self.act.update(m, cmd, dt)
-            self.controller.memory[:, ~move] = memory[:, ~move]
-            self.act.position[:, ~move] = position[:, ~move]
+            self.controller.memory[:, held] = memory
+            self.act.position[:, held] = position
         nxt = self._next
         self._rk.step(lambda tt, yy, o, _a: uav_derivative(tt, yy, m, wind, o, controls),
                       self.t, y, dt, nxt)
@@ -253,10 +260,3 @@ def _p_xy(state: np.ndarray, model: PhysicsModel) -> tuple[Any, Any]:
     c = model.contact_rel
     return (state[0] + (r_b[0] * c[0] + r_b[1] * c[1] + r_b[2] * c[2]),
             state[1] + (r_b[3] * c[0] + r_b[4] * c[1] + r_b[5] * c[2]))
-
-
-def _full(uav: np.ndarray) -> np.ndarray:
-    """A ``(26, N)`` state whose UAV rows are ``uav`` (for the quantities of the full state)."""
-    y = np.zeros((26, uav.shape[1]))
-    y[13:] = uav
-    return y

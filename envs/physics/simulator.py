@@ -191,6 +191,7 @@ class LauncherSim(Stateful):
     #: the other half of the state's double buffer, RK4's stages, the step's forces, the
     #: compiled path's view of the model
     TRANSIENT = ("_y_next", "_rk", "_aux0", "_aux1", "_compiled")
+    FLEXIBLE = ("params.",)  # the per-copy parameters set so far
 
     def __init__(self, params: LauncherParams | BatchParams | str = "gabriel",
                  num_copies: int | None = None, overrides: dict[str, Any] | None = None, *,
@@ -298,19 +299,14 @@ class LauncherSim(Stateful):
         out.update({f"params.{k}": np.array(bp.values[k]) for k in bp.per_copy})
         return out
 
-    FLEXIBLE = ("params.",)  # the per-copy parameters set so far
-
     def _load(self, state: dict[str, np.ndarray]) -> None:
-        values = dict(self.model.params.values)
-        for key, value in state.items():
-            name = key[7:]
-            if key.startswith("params."):
-                if name not in BATCHABLE or np.shape(value) != (self.n,):
-                    raise ValueError(f"state {key} of shape {np.shape(value)} is not allowed: "
-                                     f"per-copy parameters are the names of BATCHABLE, "
-                                     f"shape ({self.n},)")
-                values[name] = np.array(value)
-        self.model = PhysicsModel(BatchParams(self.params, self.n, values))
+        params = {k[7:]: v for k, v in state.items() if k.startswith("params.")}
+        for name, value in params.items():
+            if name not in BATCHABLE or np.shape(value) != (self.n,):
+                raise ValueError(f"state params.{name} of shape {np.shape(value)} is not "
+                                 f"allowed: per-copy parameters are the names of BATCHABLE, "
+                                 f"shape ({self.n},)")
+        self.set_params(np.arange(self.n), params)  # validated; the model rebuilt
         super()._load(state)
 
     def freeze(self, idx: Any, frozen: bool = True) -> None:
