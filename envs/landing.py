@@ -44,7 +44,7 @@ from envs.physics import LauncherSim, Phase, kernel, load_params, rest_state, ua
 from envs.physics import quantities as qty
 from envs.physics.kernel import CAPTURED, jit
 from envs.physics.prediction import UavFlight
-from envs.physics.state import CART_VX, CART_VY, CART_VZ, CART_X, UAV, UAV_Q, UAV_VEL, UAV_VX, UAV_Z
+from envs.physics.state import CART_VX, UAV, UAV_Z
 from envs.scenarios import ScenarioSet, Track, resolve
 from envs.scene import scene_description
 from envs.task import RENDER_MODES, Task
@@ -67,6 +67,7 @@ UAV_SAMPLE = ("p_x_m", "p_y_m", "p_z_m", "v_x_mps", "v_y_mps", "v_z_mps", "pitch
               "pitch_rate_radps", "airspeed_mps", "alpha_rad")
 ENV_IDS = {s.version: s.id for s in registry.SPECS if s.task == "landing"}
 CONFIG_NAMES = {"v0": "landing", "v1": "landing-v1"}
+#: the reward terms, in the order they are summed (``info["reward_terms"]``)
 REWARD_TERMS = ("align_position", "align_speed", "force", "peak_force", "effort", "time",
                 "capture", "box_contact", "success", "failure")
 FAILURES = ("missed_platform", "hit_track", "box_contact", "track_end", "structural_limit",
@@ -441,8 +442,7 @@ class LandingTask(Task):
         self.steps += 1
         if self.recorder is not None:
             self.recorder.sample(force, a, wind)
-        settle = self._settle_compiled if sim.backend == "compiled" else self._settle
-        reward, terminated, truncated, terms, raw = settle(force, v_before)
+        reward, terminated, truncated, terms, raw = self._settle(force, v_before)
         self.last_reward_terms = terms
         obs = self._delayed(self._noisy(raw, slice(None)), slice(None))
         return obs, reward, terminated, truncated, {"reward_terms": terms}
@@ -450,92 +450,9 @@ class LandingTask(Task):
     def _settle(self, force: np.ndarray, v_before: np.ndarray) -> tuple[Any, ...]:
         """Episode bookkeeping, termination and reward after the physics of a step.
 
-        Returns the reward, terminated, truncated, the reward terms and the raw observation.
+        One compiled loop over copies (:func:`_settle_kernel`). Returns the reward,
+        terminated, truncated, the reward terms and the raw observation.
         """
-        n = self.num_envs
-        sim = self.sim
-        y = sim.state
-        ev = sim.events
-        # episode bookkeeping
-        self.energy += np.abs(force) * 0.5 * np.abs(v_before + y[CART_VX]) * self.dt
-        self.max_track = np.maximum(self.max_track, np.abs(y[CART_X]))
-        self.last_force = force
-        raw = self._raw_obs(None)
-        self.max_cart_pitch = np.maximum(self.max_cart_pitch, np.abs(raw[11]))
-        captured = sim.phase == Phase.CAPTURED
-        # termination
-        fail = np.full(n, -1, dtype=int)
-        box = ~np.isnan(ev.box_contact_time_s)
-        checks: tuple[np.ndarray, ...] = (
-            ~np.isnan(ev.miss_time_s),
-            # Landing-v1 has the ground: a UAV that leaves the platform falls to it (crashed)
-            ~captured & (qty.contact_height_m(y, self.sim.model) <= 0.0) & (self.version == "v0"),
-            box,
-            (y[CART_X] > self.cfg.track.end_x) | (y[CART_X] < self.cfg.track.begin_x),
-            ev.peak_reaction_force_N > self.params.reaction.structural_limit_N,
-        )
-        if self.version == "v1":
-            self._track_catch(y, captured)
-            checks = (*checks, ~np.isnan(ev.crash_time_s),
-                      self.max_tilt > self.cfg.upright_limit_rad)
-        for code in range(len(checks) - 1, -1, -1):  # the first in FAILURES wins
-            fail = np.where(checks[code], code, fail)
-        new_fail = (fail >= 0) & (self.failure < 0)
-        self.failure = np.where(new_fail, fail, self.failure)
-        # box contact after capture (a sink rate no cart motion can absorb) is recorded but
-        # lets the landing finish, unless the config says it always ends the episode
-        is_box = fail == FAILURES.index("box_contact")
-        off_track = checks[FAILURES.index("track_end")]
-        # a UAV tipped on the platform (Landing-v1) is recorded; the landing runs on
-        runs_on = (box & captured & is_box & (self.cfg.box_contact_ends == "before_capture")) | (
-            fail == FAILURES.index("tipped"))
-        # leaving the track always ends the episode, whatever failure came before (a cart
-        # that ran on after such a box contact left the rails and the model's validity)
-        ends = ((fail >= 0) & ~runs_on) | off_track
-        # at rest: the cart, and the UAV on it (not still sliding in over the capture spring;
-        # on the platform: latched)
-        stopped = captured & (np.abs(y[CART_VX]) < self.cfg.success_speed_mps) & (
-            np.abs(y[UAV_VX] - y[CART_VX]) < self.cfg.success_speed_mps)
-        if self.version == "v1":
-            stopped &= sim.modes.latched
-        success = stopped & (self.failure < 0)
-        terminated = ends | stopped
-        truncated = ~terminated & (self.steps * self.dt >= self.cfg.time_limit_s - 1e-9)
-        failed = new_fail
-        caught = ~np.isnan(ev.touchdown_time_s) & ~self.caught
-        self.caught |= caught
-        self.succeeded |= success
-        # reward
-        w = self.cfg.reward
-        dt = self.dt
-        pre = ~captured & np.isnan(ev.touchdown_time_s) & ~terminated
-        phi_p, phi_v = self._potentials(raw, pre)
-        peak = ev.peak_reaction_force_N
-        limit = self.params.reaction.structural_limit_N
-        terms = {
-            # potential-based shaping (Ng et al. 1999): gamma phi(s') - phi(s)
-            "align_position": w.gamma * phi_p - self.phi[0],
-            "align_speed": w.gamma * phi_v - self.phi[1],
-            "force": -w.force * dt * ev.step_peak_reaction_force_N / limit,
-            "peak_force": -w.peak_force * (peak - self.prev_peak) / limit,
-            "effort": -w.effort * dt * (force / self.cfg.control.force_limit_N) ** 2,
-            "time": np.full(n, -w.time * dt),
-            "capture": np.where(caught, w.capture, 0.0),
-            # a box contact (typically the unavoidable hard touchdown) costs box_contact;
-            # the other failures (missing the platform, ...) cost failure
-            "box_contact": np.where(failed & is_box, -w.box_contact, 0.0),
-            "success": np.where(success, w.success, 0.0),
-            "failure": np.where(failed & ~is_box, -w.failure, 0.0),
-        }
-        self.prev_peak = peak.copy()
-        self.phi = np.stack([phi_p, phi_v])
-        reward = sum(terms.values())
-        self.ret += reward
-        self.task_ret += reward - terms["align_position"] - terms["align_speed"]
-        return reward, terminated, truncated, terms, raw
-
-    def _settle_compiled(self, force: np.ndarray, v_before: np.ndarray) -> tuple[Any, ...]:
-        """:meth:`_settle` in one compiled loop over copies (the same arithmetic)."""
         sim, cfg, w = self.sim, self.cfg, self.cfg.reward
         ev = sim.events
         raw = self._raw_obs(None)
@@ -560,20 +477,6 @@ class LandingTask(Task):
         return (out[0], out[1] != 0.0, out[2] != 0.0,
                 {name: terms[k] for k, name in enumerate(REWARD_TERMS)}, raw)
 
-    def _track_catch(self, y: np.ndarray, captured: np.ndarray) -> None:
-        """The UAV's slide over the platform and its tilt since touchdown (Landing-v1)."""
-        on = captured & ~np.isnan(self.sim.events.touchdown_time_s)
-        if not on.any():
-            return
-        com = qty.uav_com_in_cart_s(y, self.sim.model)
-        first = on & np.isnan(self.slide0[0])
-        self.slide0[0] = np.where(first, com[0], self.slide0[0])
-        self.slide0[1] = np.where(first, com[1], self.slide0[1])
-        d = np.hypot(com[0] - self.slide0[0], com[1] - self.slide0[1])
-        self.slide = np.where(on, np.maximum(self.slide, d), self.slide)
-        self.max_tilt = np.where(on, np.maximum(self.max_tilt, qty.uav_tilt_rad(y)),
-                                 self.max_tilt)
-
     def _potentials(self, raw: np.ndarray, pre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Shaping potentials: the predicted along-track miss at touchdown, the speed mismatch.
 
@@ -596,30 +499,20 @@ class LandingTask(Task):
 
         The contact point P and the centre-of-mass velocity in ``f``, pitch, pitch rate,
         airspeed and angle of attack (the air data with the current wind; at a reset the
-        scenario's steady wind).
+        scenario's steady wind). ``idx=None``: every copy.
         """
-        sim = self.sim
-        if idx is None and sim.backend == "compiled":  # the same arithmetic, one loop
-            out = np.empty((len(UAV_SAMPLE), sim.n))
-            kernel.uav_sample(sim.state, sim.kernel_rows(),
-                              np.ascontiguousarray(self._wind, dtype=float), out)
-            return out
-        y = sim.state if idx is None else sim.state[:, idx]
-        model = sim.model if idx is None else sim.model.take(idx)
-        r_b = qty.uav_matrix(y)
-        c = model.contact_rel
+        y, rows = self._rows(idx)
         wind = self._wind if idx is None else self.scenarios.wind_mps[:, self.scenario_idx[idx]]
-        va = [y[UAV_VX + i] - wind[i] for i in range(3)]
-        u_b = r_b[0] * va[0] + r_b[3] * va[1] + r_b[6] * va[2]
-        w_b = r_b[2] * va[0] + r_b[5] * va[1] + r_b[8] * va[2]
         out = np.empty((len(UAV_SAMPLE), y.shape[1]))
-        out[0:3] = qty.point_f(y[UAV], c, r_b)
-        out[3:6] = y[UAV_VEL]
-        out[6] = -np.arcsin(np.clip(r_b[6], -1.0, 1.0))
-        out[7] = y[UAV_Q]
-        out[8] = np.sqrt(va[0] ** 2 + va[1] ** 2 + va[2] ** 2)
-        out[9] = np.arctan2(w_b, u_b)
+        kernel.uav_sample(y, rows, np.ascontiguousarray(wind, dtype=float), out)
         return out
+
+    def _rows(self, idx: Any) -> tuple[np.ndarray, np.ndarray]:
+        """The state and the packed parameters of copies ``idx`` (``None``: all)."""
+        sim = self.sim
+        if idx is None:
+            return sim.state, sim.kernel_rows()
+        return sim.state[:, idx], sim.kernel_rows()[idx]
 
     def _raw_obs(self, idx: Any, true: bool = False) -> np.ndarray:
         """Noise-free observation quantities in physical units, ``(len(obs), len(idx))``.
@@ -629,40 +522,17 @@ class LandingTask(Task):
         with the cart's own state now.
         """
         sim = self.sim
+        y, rows = self._rows(idx)
         if self.telemetry is None or true:
-            uav = self._uav_sample(idx)
+            uav, age = self._uav_sample(idx), np.zeros(y.shape[1])
         else:
-            uav = (self.telemetry.held if idx is None else self.telemetry.held[idx]).T
-        if idx is None and sim.backend == "compiled":  # the same arithmetic, one loop
-            out = np.empty((len(self.obs_names), sim.n))
-            age = np.zeros(sim.n) if self.telemetry is None or true else self.telemetry.age_s
-            kernel.landing_obs(sim.state, sim.kernel_rows(), np.ascontiguousarray(uav), sim.phase,
-                               sim.modes.latched, age, float(self.cfg.track.end_x), out)
-            return out
-        y = sim.state if idx is None else sim.state[:, idx]
-        model = sim.model if idx is None else sim.model.take(idx)
-        r_s = qty.cart_matrix(y)
-        o = qty.cart_origin_f(y, model, r_s)
-        pz = model.platform_z
-        plat = [o[i] + r_s[3 * i + 2] * pz for i in range(3)]
-        gaps = qty.support_gaps_m(y, model)
+            tel = self.telemetry
+            uav = (tel.held if idx is None else tel.held[idx]).T
+            age = tel.age_s if idx is None else tel.age_s[idx]
+        pick = slice(None) if idx is None else idx
         out = np.empty((len(self.obs_names), y.shape[1]))
-        out[0] = uav[0] - plat[0]
-        out[1] = uav[1] - plat[1]
-        out[2] = -(uav[2] - plat[2])  # height of P above the platform (up positive)
-        out[3] = uav[3] - y[CART_VX]
-        out[4] = uav[4] - y[CART_VY]
-        out[5] = -(uav[5] - y[CART_VZ])  # climb rate relative to the cart
-        out[6:10] = uav[6:10]
-        out[10] = y[CART_VX]
-        out[11] = -np.arcsin(np.clip(r_s[6], -1.0, 1.0))
-        out[12] = gaps.min(axis=0)
-        out[13] = (sim.phase if idx is None else sim.phase[idx]) == Phase.CAPTURED
-        out[14] = self.cfg.track.end_x - y[CART_X]
-        if self.telemetry is not None:
-            age = self.telemetry.age_s if idx is None else self.telemetry.age_s[idx]
-            out[15] = 0.0 if true else age
-            out[16] = sim.modes.latched if idx is None else sim.modes.latched[idx]
+        kernel.landing_obs(y, rows, np.ascontiguousarray(uav), sim.phase[pick],
+                           sim.modes.latched[pick], age, float(self.cfg.track.end_x), out)
         return out
 
     def _noisy(self, raw: np.ndarray, idx: Any) -> np.ndarray:
@@ -831,9 +701,6 @@ class LandingTask(Task):
         return as_dict(self.cfg)
 
 
-#: the reward terms, in the order they are summed (``info["reward_terms"]``)
-REWARD_TERMS = ("align_position", "align_speed", "force", "peak_force", "effort", "time",
-                "capture", "box_contact", "success", "failure")
 (_MISSED, _HIT_TRACK, _BOX, _TRACK_END, _LIMIT, _CRASHED, _TIPPED) = (FAILURES.index(f) for f in (
     "missed_platform", "hit_track", "box_contact", "track_end", "structural_limit", "crashed",
     "tipped"))

@@ -3,8 +3,8 @@
 Each copy owns a 64-bit key; its stream is SplitMix64 (Steele, Lea & Flood 2014) started
 at that key, and its ``j``-th output is ``mix(key + (j + 1) * GOLDEN)``. Because an output
 depends only on the copy's key and its own draw counter, a batch draws for every copy in
-one vectorised operation, and copy ``i`` of a batch gets exactly the numbers it would get
-alone: no global generator, no Python loop over copies. ``numpy.random.SeedSequence``
+one compiled loop, and copy ``i`` of a batch gets exactly the numbers it would get alone:
+no global generator. ``numpy.random.SeedSequence``
 turns a user seed into the key, so nearby seeds give unrelated streams.
 """
 
@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 
-from envs.physics.kernel import AVAILABLE as COMPILED
 from envs.physics.kernel import jit
 from envs.physics.stateful import Stateful
 
@@ -48,38 +47,21 @@ def derive(keys: np.ndarray, salt: int) -> np.ndarray:
 
 def uniform(keys: np.ndarray, counters: np.ndarray, k: int) -> np.ndarray:
     """``k`` uniforms in (0, 1) per copy, shape ``(k, N)``: outputs ``counters .. +k-1``."""
-    if COMPILED:
-        return _draw(np.asarray(keys, dtype=np.uint64), np.asarray(counters, dtype=np.uint64),
-                     k, False)
-    return _uniform_numpy(keys, counters, k)
+    return _drawn(keys, counters, k, False)
 
 
 def normal(keys: np.ndarray, counters: np.ndarray, k: int) -> np.ndarray:
     """``k`` standard normals per copy, shape ``(k, N)``.
 
-    Box-Muller; uses ``2 ceil(k/2)`` outputs of each stream. Compiled where numba is
-    installed (the same numbers: uniforms bit for bit, normals to the last bit of ``log``).
+    Box-Muller; uses ``2 ceil(k/2)`` outputs of each stream.
     """
-    if COMPILED:
+    return _drawn(keys, counters, k, True)
+
+
+def _drawn(keys: np.ndarray, counters: np.ndarray, k: int, gaussian: bool) -> np.ndarray:
+    with np.errstate(over="ignore"):  # uint64 wraps (plain Python where numba is absent)
         return _draw(np.asarray(keys, dtype=np.uint64), np.asarray(counters, dtype=np.uint64),
-                     k, True)
-    return _normal_numpy(keys, counters, k)
-
-
-def _uniform_numpy(keys: np.ndarray, counters: np.ndarray, k: int) -> np.ndarray:
-    j = np.asarray(counters, dtype=np.uint64)[None, :] + np.arange(1, k + 1, dtype=np.uint64)[:,
-                                                                                              None]
-    with np.errstate(over="ignore"):
-        bits = mix(np.asarray(keys, dtype=np.uint64)[None, :] + j * GOLDEN)
-    return ((bits >> _S11).astype(np.float64) + 0.5) * _TWO_M53
-
-
-def _normal_numpy(keys: np.ndarray, counters: np.ndarray, k: int) -> np.ndarray:
-    m = (k + 1) // 2
-    u = _uniform_numpy(keys, counters, 2 * m)
-    r = np.sqrt(-2.0 * np.log(u[:m]))
-    ang = 2.0 * np.pi * u[m:]
-    return np.concatenate([r * np.cos(ang), r * np.sin(ang)])[:k]
+                     k, gaussian)
 
 
 @jit

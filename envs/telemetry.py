@@ -52,8 +52,8 @@ Random numbers come from :mod:`envs.rng`: each copy's noise and dropout streams 
 keyed by ``derive(keys, 1)`` and ``derive(keys, 2)`` of the copy's key and advance only
 when the copy takes a sample, so copy ``i`` of a batch draws exactly what it draws alone
 and a batch gives bit for bit the outputs of its copies run one by one. All the state
-(stream keys and counters included) lives in NumPy array attributes of the object, so a
-checkpoint that saves and restores an object's ndarray attributes continues exactly.
+(stream keys and counters included) is declared in ``STATE`` (``envs.physics.stateful``),
+so a checkpoint continues exactly. A step runs as one compiled loop over copies.
 """
 
 from __future__ import annotations
@@ -266,33 +266,11 @@ class Telemetry(Stateful):
             raise RuntimeError(f"Telemetry.step: copies {missing[:10].tolist()} were never "
                                "reset")
         true = self._sample(sample, self.n)
-        if R.COMPILED:  # the same link in one compiled loop (the same draws)
+        with np.errstate(over="ignore"):  # the streams' uint64 (plain Python without numba)
             _step(true, self.dt, self.rate_hz, self.steps, self.noise_keys, self.noise_counters,
                   self.noise_std, self.n_taken, self.drop_keys, self.drop_counters,
                   self.dropout, self.n_lost, self.n_kept, self.buf_value, self.buf_taken,
                   self.buf_arrive, self.delay_steps, self.held, self.held_step)
-            return self.held.copy()
-        self.steps += 1
-        # samples due by step j: floor((j dt + 1e-9) rate) + 1; a sample is taken when it grew
-        due = (np.floor((self.steps * self.dt + TOL_S) * self.rate_hz)
-               > np.floor(((self.steps - 1) * self.dt + TOL_S) * self.rate_hz))
-        taking = np.flatnonzero(due)
-        if taking.size:
-            value = self._take(taking, true[taking])
-            u = R.uniform(self.drop_keys[taking], self.drop_counters[taking], 1)[0]
-            self.drop_counters[taking] += np.uint64(R.draws_used(1, "uniform"))
-            lost = u < self.dropout[taking]
-            self.n_lost[taking[lost]] += 1
-            self._store(taking[~lost], value[~lost])
-        # the newest arrived sample in each ring; replaces the held one when newer
-        arrived = self.buf_arrive <= self.steps[:, None]
-        cand = np.where(arrived, self.buf_taken, -1)
-        slot = cand.argmax(axis=1)
-        newest = np.take_along_axis(cand, slot[:, None], axis=1)[:, 0]
-        rows = np.flatnonzero(newest > self.held_step)
-        if rows.size:
-            self.held[rows] = self.buf_value[rows, slot[rows]]
-            self.held_step[rows] = newest[rows]
         return self.held.copy()
 
     def _take(self, idx: np.ndarray, true: np.ndarray) -> np.ndarray:
@@ -332,7 +310,7 @@ class Telemetry(Stateful):
 def _step(true, dt, rate, steps, noise_keys, noise_counters, noise_std, n_taken, drop_keys,
           drop_counters, dropout, n_lost, n_kept, buf_value, buf_taken, buf_arrive,
           delay_steps, held, held_step):
-    """:meth:`Telemetry.step` in one loop over copies (its arithmetic, its draws)."""
+    """:meth:`Telemetry.step` of every copy (the module docstring's rules, its draws)."""
     n, m = true.shape
     depth = buf_taken.shape[1]
     used = np.uint64(2 * ((m + 1) // 2))

@@ -27,7 +27,6 @@ from typing import Any
 import numpy as np
 
 from envs import rng as R
-from envs.physics.kernel import AVAILABLE as COMPILED
 from envs.physics.kernel import jit, per_copy
 from envs.physics.stateful import Stateful
 from envs.rng import Streams
@@ -88,51 +87,19 @@ class DrydenBatch(Stateful):
 
     def gust(self, height_m: Any, airspeed_mps: Any) -> np.ndarray:
         """Current gust velocity ``(3, N)`` in the track frame (z down)."""
-        if COMPILED:
-            out = np.empty((3, self.n))
-            row = (self.n,)
-            _gust(per_copy(height_m, row), per_copy(airspeed_mps, row), self.w20, self.u,
-                  self.x, out)
-            return out
-        l_u, l_w, s_u, s_w = dryden_parameters(height_m, self.w20)
-        v = np.maximum(np.asarray(airspeed_mps, dtype=float), 1.0)
         out = np.empty((3, self.n))
-        out[0] = self.u
-        for c, (length, sig, row) in enumerate(((l_u, s_u, 1), (l_w, s_w, 2))):
-            t = length / v
-            k = sig * np.sqrt(t) / (t * t)
-            out[row] = k * ((1.0 - np.sqrt(3.0)) * self.x[c, 1] + np.sqrt(3.0) * t * self.x[c, 0])
+        row = (self.n,)
+        _gust(per_copy(height_m, row), per_copy(airspeed_mps, row), self.w20, self.u, self.x,
+              out)
         return out
 
     def step(self, dt: float, height_m: Any, airspeed_mps: Any) -> None:
         """Advance every copy by ``dt`` (exact discretisation, fresh noise per copy)."""
-        if COMPILED:  # the same arithmetic in one loop (and the same draws)
-            st = self.streams
-            row = (self.n,)
+        st = self.streams
+        row = (self.n,)
+        with np.errstate(over="ignore"):  # the streams' uint64 (plain Python without numba)
             _step(float(dt), per_copy(height_m, row), per_copy(airspeed_mps, row), self.w20,
                   self.u, self.x, st.keys, st.counters)
-            return
-        l_u, l_w, s_u, s_w = dryden_parameters(height_m, self.w20)
-        v = np.maximum(np.asarray(airspeed_mps, dtype=float), 1.0)
-        z = self.streams.normal(5)
-        e = np.exp(-dt * v / l_u)
-        self.u = e * self.u + s_u * np.sqrt(1.0 - e * e) * z[0]
-        for c, length in enumerate((l_u, l_w)):
-            a = v / length
-            ea = np.exp(-a * dt)
-            e2 = ea * ea
-            x1, x2 = self.x[c, 0], self.x[c, 1]
-            new1 = ea * x1
-            new2 = ea * (dt * x1 + x2)
-            # noise covariance over the step
-            q11 = (1.0 - e2) / (2.0 * a)
-            q12 = (1.0 - e2 * (1.0 + 2.0 * a * dt)) / (4.0 * a * a)
-            q22 = (2.0 - e2 * (2.0 + 4.0 * a * dt + 4.0 * a * a * dt * dt)) / (8.0 * a**3)
-            l11 = np.sqrt(q11)
-            l21 = q12 / l11
-            l22 = np.sqrt(np.maximum(q22 - l21 * l21, 0.0))
-            self.x[c, 0] = new1 + l11 * z[1 + 2 * c]
-            self.x[c, 1] = new2 + l21 * z[1 + 2 * c] + l22 * z[2 + 2 * c]
 
 
 @jit
@@ -177,6 +144,7 @@ def _step(dt, height, airspeed, w20, u, x, keys, counters):
             x1, x2 = x[c, 0, i], x[c, 1, i]
             new1 = ea * x1
             new2 = ea * (dt * x1 + x2)
+            # the noise covariance over the step, and its Cholesky factor
             q11 = (1.0 - e2) / (2.0 * a)
             q12 = (1.0 - e2 * (1.0 + 2.0 * a * dt)) / (4.0 * a * a)
             q22 = (2.0 - e2 * (2.0 + 4.0 * a * dt + 4.0 * a * a * dt * dt)) / (8.0 * a ** 3.0)

@@ -261,71 +261,27 @@ def test_the_threaded_free_flight_is_the_serial_one(monkeypatch):
         np.testing.assert_array_equal(getattr(threaded, name), getattr(serial, name))
 
 
-# ---- the compiled forms of the environment's random streams, turbulence and link ---------------
+# ---- the environment's random streams ---------------------------------------------------------
 
 
-def test_compiled_streams_draw_the_numpy_numbers():
+def test_streams_are_splitmix64_and_box_muller():
+    """Against the published SplitMix64 sequence (state 1234567) and the definition itself."""
     from envs import rng as R
 
-    keys = np.random.default_rng(1).integers(0, 2**63, 300).astype(np.uint64)
-    counters = np.random.default_rng(2).integers(0, 10**6, 300).astype(np.uint64)
-    for k in (1, 2, 5, 6):
-        np.testing.assert_array_equal(R.uniform(keys, counters, k),
-                                      R._uniform_numpy(keys, counters, k))
-        np.testing.assert_allclose(R.normal(keys, counters, k),
-                                   R._normal_numpy(keys, counters, k), rtol=0, atol=1e-15)
-
-
-def test_compiled_turbulence_is_the_numpy_turbulence(monkeypatch):
-    import copy
-
-    from envs import wind as W
-
-    rng = np.random.default_rng(0)
-    n = 200
-    a = W.DrydenBatch(n)
-    a.reset(np.arange(n), rng.integers(0, 2**63, n).astype(np.uint64), rng.uniform(0, 15, n),
-            rng.uniform(1, 100, n), rng.uniform(10, 20, n))
-    b = copy.deepcopy(a)
-    h, v = rng.uniform(0.5, 100, n), rng.uniform(0.5, 25, n)
-    for _ in range(100):
-        monkeypatch.setattr(W, "COMPILED", True)
-        ga = a.gust(h, v)
-        a.step(0.02, h, v)
-        monkeypatch.setattr(W, "COMPILED", False)
-        gb = b.gust(h, v)
-        b.step(0.02, h, v)
-        # the step's noise covariance cancels to (a dt)^3: an exp's last bit shows at 1e-9
-        np.testing.assert_allclose(ga, gb, rtol=0, atol=1e-8)
-    np.testing.assert_array_equal(a.streams.counters, b.streams.counters)
-    assert np.abs(ga).max() > 1.0
-
-
-def test_compiled_telemetry_is_the_numpy_link(monkeypatch):
-    import copy
-
-    from envs import rng as R
-    from envs.telemetry import Telemetry
-
-    n, m = 64, 4
-    rng = np.random.default_rng(3)
-    a = Telemetry(n, m, 0.02)
-    a.reset(np.arange(n), rng.integers(0, 2**63, n).astype(np.uint64), np.zeros((n, m)),
-            rng.uniform(5.0, 50.0, n), rng.uniform(0.0, 0.3, n), rng.uniform(0.0, 0.3, n),
-            rng.uniform(0.0, 0.1, (n, m)))
-    b = copy.deepcopy(a)
-    for k in range(300):
-        sample = np.sin(0.01 * k + np.arange(n * m).reshape(n, m))
-        monkeypatch.setattr(R, "COMPILED", True)
-        ha = a.step(sample)
-        monkeypatch.setattr(R, "COMPILED", False)
-        hb = b.step(sample)
-        np.testing.assert_allclose(ha, hb, rtol=0, atol=1e-15)
-    for name, value in vars(a).items():
-        if isinstance(value, np.ndarray):
-            np.testing.assert_allclose(value, getattr(b, name), rtol=0, atol=1e-15,
-                                       err_msg=name)
-    assert a.n_lost.sum() > 0 and (a.held_step > 0).all()
+    bits = [6457827717110365317, 3203168211198807973, 9817491932198370423]
+    u = R.uniform(np.array([1234567], dtype=np.uint64), np.zeros(1, dtype=np.uint64), 3)
+    np.testing.assert_array_equal(u[:, 0], [((b >> 11) + 0.5) * 2.0**-53 for b in bits])
+    keys = np.random.default_rng(1).integers(0, 2**63, 50).astype(np.uint64)
+    counters = np.random.default_rng(2).integers(0, 10**6, 50).astype(np.uint64)
+    with np.errstate(over="ignore"):
+        out = [R.mix(keys + (counters + np.uint64(j + 1)) * R.GOLDEN) for j in range(6)]
+    ref = ((np.array(out) >> np.uint64(11)).astype(float) + 0.5) * 2.0**-53
+    np.testing.assert_array_equal(R.uniform(keys, counters, 6), ref)
+    for k in (1, 5, 6):
+        m = (k + 1) // 2
+        r, ang = np.sqrt(-2.0 * np.log(ref[:m])), 2.0 * np.pi * ref[m:2 * m]
+        box_muller = np.concatenate([r * np.cos(ang), r * np.sin(ang)])[:k]
+        np.testing.assert_allclose(R.normal(keys, counters, k), box_muller, rtol=0, atol=1e-15)
 
 
 def test_an_inclined_tilted_track_agrees():
