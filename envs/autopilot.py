@@ -152,20 +152,7 @@ class Autopilot(KernelController, Stateful):
         self.memory = np.zeros((len(kernel.AUTOPILOT_MEMORY), n))
         self._rows: tuple[np.ndarray] | None = None  # the kernel's rows, until a reset
 
-    # ---- the loops' memory, by name (rows of ``memory``) ---------------------------------
-    @property
-    def flaring(self) -> np.ndarray:
-        """Copies whose flare has begun (latched once entered)."""
-        return self.memory[0] != 0.0
-
-    @property
-    def climb_int(self) -> np.ndarray:
-        return self.memory[1]
-
-    @property
-    def speed_int(self) -> np.ndarray:
-        return self.memory[2]
-
+    # ---- the tracking errors the metrics read (rows of ``memory``) ------------------------
     @property
     def glide_err(self) -> np.ndarray:
         """Largest glide-path height error before the flare, inside the error window [m]."""
