@@ -527,18 +527,6 @@ def trajectory_figure(trajectories: Trajectories, path: str | os.PathLike[str] |
 
 
 # ---- the figures reproduce_paper and evaluate write ---------------------------------------
-#: reproduce_paper's take-off figures: file -> (x channel, x label, y channel, y label)
-PAPER_TAKEOFF = {
-    "takeoff_trajectory.png": ("uav_distance_m", "distance along the track [m]",
-                               "uav_height_m", "height [m]"),
-    "takeoff_height.png": ("t", "t [s]", "uav_height_m", "height [m]"),
-    "takeoff_speed.png": ("t", "t [s]", "uav_speed_mps", "UAV speed [m/s]"),
-    "takeoff_pitch.png": ("t", "t [s]", "uav_pitch_rad", "UAV pitch [rad]"),
-    "takeoff_alpha.png": ("t", "t [s]", "alpha_rad", "angle of attack [rad]"),
-    "takeoff_cart_pitch.png": ("t", "t [s]", "cart_pitch_rad", "cart pitch [rad]"),
-}
-
-
 def tight_figure(size: tuple[float, float], nrows: int = 1, ncols: int = 1, **kw: Any
                  ) -> tuple[Figure, Any]:
     """A figure for :func:`save_tight` and its gridded axes (as ``Figure.subplots`` gives them)."""
@@ -555,46 +543,23 @@ def save_tight(fig: Figure, path: str | os.PathLike[str]) -> Path:
     return save_figure(fig, path)
 
 
-def paper_figures(cases: Mapping[str, Any], out: str | os.PathLike[str],
-                  title: str = "") -> list[Path]:
+def paper_figures(cases: Mapping[str, Any], out: str | os.PathLike[str]) -> list[Path]:
     """P2's take-off and landing figures and P1's heave check for one parameter set.
 
     ``cases``: case name (``sim1``-``sim3``, ``landing``, ``vibration``) -> its
-    ``evaluation.paper_cases.CaseResult`` (``trajectory`` drawn, ``results`` quoted);
-    writes the :data:`PAPER_TAKEOFF` files, ``landing.png`` and ``vibration.png`` in ``out``.
+    ``evaluation.paper_cases.CaseResult``. Writes every figure of :data:`FIGURES` of the
+    take-offs (overlaid; no reaction force) as ``out/takeoff_<name>`` and of the landing as
+    ``out/landing_<name>``, and the vibration's ``out/vibration_gaps.png``.
     """
-    out, written = Path(out), []
-    takeoff = {c: cases[c] for c in ("sim1", "sim2", "sim3") if c in cases}
-    for name, (xk, xl, yk, yl) in PAPER_TAKEOFF.items() if takeoff else ():
-        fig, ax = tight_figure((6.4, 4.0))
-        for c, case in takeoff.items():
-            ax.plot(case.trajectory[xk], case.trajectory[yk],
-                    label=f"{c} (lift-off {case.results['liftoff_time_s']:.2f} s)")
-        ax.set(xlabel=xl, ylabel=yl, title=f"take-off, {title}")
-        ax.legend()
-        written.append(save_tight(fig, out / name))
-    if "landing" in cases:
-        tr = cases["landing"].trajectory
-        fig, axes = tight_figure((6.4, 8.0), 3, 1, sharex=True)
-        td = cases["landing"].results["touchdown_time_s"]
-        axes[0].plot(tr["t"], tr["uav_altitude_m"], label="UAV reference point")
-        axes[0].set(ylabel="altitude [m]", title=f"landing, {title}: touchdown at {td:.2f} s")
-        axes[1].plot(tr["t"], tr["uav_speed_mps"], label="UAV")
-        axes[1].plot(tr["t"], tr["cart_speed_mps"], label="cart")
-        axes[1].set_ylabel("speed [m/s]")
-        axes[2].plot(tr["t"], np.linalg.norm(tr["reaction_force_f"], axis=1))
-        axes[2].set(ylabel="reaction force [N]", xlabel="t [s]")
-        axes[1].legend()
-        written.append(save_tight(fig, out / "landing.png"))
-    if "vibration" in cases:
-        tr, r = cases["vibration"].trajectory, cases["vibration"].results
-        fig, ax = tight_figure((6.4, 4.0))
-        ax.plot(tr["t"], 1e3 * tr["cart_gap_m"])
-        ax.axhline(r["gap_unloaded_mm"], ls="--", lw=0.8, color="k", label="unloaded equilibrium")
-        ax.set(xlabel="t [s]", ylabel="levitation gap [mm]",
-               title=f"heave after unloading, {title}: period {1e3 * r['period_s']:.1f} ms")
-        ax.legend()
-        written.append(save_tight(fig, out / "vibration.png"))
+    groups = {"takeoff_": (("sim1", "sim2", "sim3"), [n for n in FIGURES
+                                                       if n != "reaction_force.png"]),
+              "landing_": (("landing",), list(FIGURES)),
+              "vibration_": (("vibration",), ["gaps.png"])}
+    written = []
+    for prefix, (names, figures) in groups.items():
+        trajs = [cases[c].trajectory for c in names if c in cases]
+        if trajs:
+            written += all_figures(trajs, out, prefix=prefix, names=figures)
     return written
 
 

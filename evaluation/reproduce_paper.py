@@ -10,9 +10,9 @@ vibration (``evaluation.paper_cases``) with the parameter sets ``gabriel`` and
   the columns ``t, distance, height, speed, theta`` as in P2's tables plus ``alpha``,
   ``altitude``, the cart's position, speed and pitch, the smallest and mean support gap,
   the reaction force and the phase;
-- ``DIR/SET/*.png``: the papers' figures (take-off trajectories, heights, speeds, pitch and
-  angle of attack; landing trajectories and reaction force; heave after unloading;
-  ``evaluation.figures.paper_figures``);
+- ``DIR/SET/takeoff_*.png``, ``landing_*.png``, ``vibration_gaps.png``: the papers' figures
+  (``evaluation.figures.paper_figures``: each figure of ``evaluation.figures`` of sim1-sim3
+  overlaid and of the landing; the boxes' gaps after unloading);
 - with ``--record``, ``DIR/SET/CASE.traj.npz``: each case's trajectory at the same
   instants as the CSV (``docs/replay.md``; ``python -m evaluation.replay`` shows it);
 - and prints a table of ours against the papers'.
@@ -150,7 +150,7 @@ def write_outputs(out: Path, results: dict[tuple[str, str], CaseResult],
         if res.record:
             save_trajectory(out / s / f"{c}{SUFFIX}", res.trajectory)
     for s in SETS:
-        figures.paper_figures({c: results[(s, c)] for c in CASES}, out / s, title=s)
+        figures.paper_figures({c: results[(s, c)] for c in CASES}, out / s)
     write_json(out / "summary.json", summary)
 
 

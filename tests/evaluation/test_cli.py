@@ -12,6 +12,7 @@ import pytest
 
 from envs.physics import kernel
 from envs.recording import load_trajectory
+from evaluation.figures import FIGURES
 from evaluation.reproduce_paper import CASES, SETS, print_table, write_outputs
 
 KEYS = {
@@ -56,9 +57,12 @@ def test_reproduce_paper_writes_summary_histories_and_figures(paper_results, tmp
                                            err_msg=f"{s}/{case}: {chan}")
             np.testing.assert_allclose(np.linalg.norm(traj["reaction_force_f"], axis=1),
                                        hist["reaction_force"], rtol=1e-5, atol=1e-3)
-        for fig in ("takeoff_trajectory", "takeoff_height", "takeoff_speed", "takeoff_pitch",
-                    "takeoff_alpha", "landing", "vibration"):
-            png = (tmp_path / s / f"{fig}.png").read_bytes()
+        figs = {f"takeoff_{f}.png" for f in ("trajectory", "heights", "speeds", "pitch_aoa",
+                                            "gaps")}
+        figs |= {f"landing_{f}" for f in FIGURES} | {"vibration_gaps.png"}
+        assert {p.name for p in (tmp_path / s).glob("*.png")} == figs
+        for fig in figs:
+            png = (tmp_path / s / fig).read_bytes()
             assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
     assert data["energies2023"]["sim1"]["table1_max_distance_error"] < 0.01
     print_table(summary)
