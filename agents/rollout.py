@@ -17,16 +17,15 @@ from typing import Any
 
 import numpy as np
 
+from envs.landing import METRICS, METRICS_V1
 from envs.plain import info_scalar, python_scalar
 from envs.recording import SUFFIX, Trajectory, save_trajectory
 from envs.registry import LANDING_V0, LANDING_V1, TAKEOFF_V0
 
-LANDING_METRICS = ("peak_reaction_force_N", "touchdown_rel_speed_mps",
-                   "touchdown_rel_speed_along_mps", "touchdown_sink_rate_mps",
-                   "touchdown_offset_m", "crossing_offset_m", "crossing_lateral_m",
-                   "min_support_gap_mm", "max_cart_pitch_rad",
-                   "track_used_m", "motor_energy_J", "time_to_capture_s", "return",
-                   "task_return")
+#: the numeric landing metrics an evaluation summarises: the task's, less the outcome
+#: (``success``, ``failure_reason``, ``captured``), the length and the scenario's name
+LANDING_METRICS = tuple(m for m in METRICS if m not in (
+    "success", "failure_reason", "captured", "episode_length_s", "scenario"))
 TAKEOFF_METRICS = ("liftoff_time_s", "liftoff_speed_mps", "liftoff_distance_m",
                    "peak_load_factor", "min_clearance_m", "decision_time_s", "return")
 #: ``--env``: ``landing`` is the current landing world (Landing-v1: the UAV flies its own
@@ -35,10 +34,7 @@ TAKEOFF_METRICS = ("liftoff_time_s", "liftoff_speed_mps", "liftoff_distance_m",
 ENV_IDS = {"landing": LANDING_V1, "landing-v1": LANDING_V1, "landing-v0": LANDING_V0,
            "takeoff": TAKEOFF_V0}
 #: Landing-v1's further metrics (the UAV's touchdown attitude and its autopilot's errors)
-LANDING_V1_METRICS = ("touchdown_lateral_offset_m", "touchdown_bank_rad", "touchdown_pitch_rad",
-                      "glide_path_error_m", "airspeed_error_mps", "peak_box_force_N",
-                      "box_strike", "slide_m", "max_tilt_after_touchdown_rad", "latched",
-                      "crashed")
+LANDING_V1_METRICS = METRICS_V1[len(METRICS):]
 
 
 def run_landing(spec: Any, suite: str, episodes: int, seed: int,
