@@ -306,14 +306,6 @@ class Autopilot(KernelController, Stateful):
         return out
 
 
-def approach_from_trim(trim: Any, aim_x_m: Any, glide_rad: Any, airspeed_mps: Any
-                       ) -> Approach:
-    """The :class:`Approach` of copies trimmed by ``envs.physics.trim.trim_glide``."""
-    return Approach(np.asarray(aim_x_m, dtype=float), np.asarray(glide_rad, dtype=float),
-                    np.asarray(airspeed_mps, dtype=float), trim.ground_speed_mps,
-                    trim.pitch_rad, trim.controls[ELEVATOR], trim.controls[THRUST])
-
-
 def for_model(model: PhysicsModel, plane_alt_m: Any) -> Autopilot:
     """An autopilot for the copies of ``model`` (its contact point, mass and gravity)."""
     return Autopilot(model.num_copies, plane_alt_m, model.contact_rel, model.m_b, model.g,

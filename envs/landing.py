@@ -84,8 +84,6 @@ METRICS_V1 = (*METRICS, "touchdown_lateral_offset_m", "touchdown_bank_rad",
               "touchdown_pitch_rad", "glide_path_error_m", "airspeed_error_mps",
               "peak_box_force_N", "box_strike", "slide_m", "max_tilt_after_touchdown_rad",
               "latched", "crashed")
-#: the learning aid: potential-based terms, left out of ``task_return``
-SHAPING_TERMS = ("align_position", "align_speed")
 
 
 @dataclass(frozen=True)

@@ -300,11 +300,6 @@ class Telemetry(Stateful):
         """``(n,)`` each copy's time since its reset [s]."""
         return self.steps * self.dt
 
-    @property
-    def held_time_s(self) -> np.ndarray:
-        """``(n,)`` time (since the copy's reset) at which each held sample was taken [s]."""
-        return self.held_step * self.dt
-
 
 @R.jit
 def _step(true, dt, rate, steps, noise_keys, noise_counters, noise_std, n_taken, drop_keys,

@@ -32,8 +32,6 @@ from envs.physics.stateful import Stateful
 from envs.rng import Streams
 
 FT = 0.3048
-KT = 0.514444
-INTENSITY_W20_KT = {"none": 0.0, "light": 15.0, "moderate": 30.0, "severe": 45.0}
 
 
 def dryden_parameters(height_m: Any, w20_mps: Any) -> tuple[Any, Any, Any, Any]:

@@ -24,7 +24,6 @@ from .model import PhysicsModel
 from .stateful import Stateful
 
 ELEVATOR, AILERON, THRUST = 0, 1, 2
-NAMES = ("elevator_rad", "aileron_rad", "thrust_N")
 
 
 class Controller(Protocol):

@@ -344,11 +344,6 @@ class LauncherParams:
         return substeps_per_control(self.numerics.dt_s, self.numerics.control_period_s)
 
     @property
-    def total_mass_kg(self) -> float:
-        """Mass of cart and UAV together."""
-        return self.cart.mass_kg + self.uav.mass_kg
-
-    @property
     def mount_height_m(self) -> float:
         """Height of the attached UAV's reference point above the rails at gap 0."""
         return float(self.cart.box_positions_m[0][2] - self.uav.mount_position_m[2])

@@ -111,11 +111,6 @@ def platform_clearance_m(y: np.ndarray, model: PhysicsModel) -> Any:
     return model.platform_z - (r_s[2] * p[0] + r_s[5] * p[1] + r_s[8] * p[2])
 
 
-def contact_velocity_s(y: np.ndarray, model: PhysicsModel) -> Vec:
-    """Velocity of P relative to the cart point it coincides with, in the cart frame."""
-    return contact_point_and_velocity_s(y, model)[1]
-
-
 def contact_point_and_velocity_s(y: np.ndarray, model: PhysicsModel) -> tuple[Vec, Vec]:
     """P in the cart frame (from the cart origin) and its velocity relative to the cart."""
     r_s, r_b = cart_matrix(y), uav_matrix(y)
