@@ -112,13 +112,10 @@ def summarise(results: dict[tuple[str, str], CaseResult]) -> dict[str, dict[str,
 def print_table(summary: dict[str, dict[str, Any]], file: Any = None) -> None:
     """Ours against the papers', one row per key result (to ``file``, default stdout)."""
     file = sys.stdout if file is None else file
-    keys = {
-        "sim1": ("liftoff_time_s", "liftoff_speed_mps", "liftoff_distance_m"),
-        "sim2": ("liftoff_time_s", "liftoff_speed_mps", "liftoff_distance_m"),
-        "sim3": ("liftoff_time_s", "liftoff_speed_mps", "liftoff_distance_m"),
-        "landing": ("touchdown_time_s", "touchdown_distance_m", "peak_reaction_force_N"),
-        "vibration": ("period_s", "damping_ratio", "gap_loaded_mm", "gap_unloaded_mm"),
-    }
+    liftoff = ("liftoff_time_s", "liftoff_speed_mps", "liftoff_distance_m")
+    keys = {**dict.fromkeys(("sim1", "sim2", "sim3"), liftoff),
+            "landing": ("touchdown_time_s", "touchdown_distance_m", "peak_reaction_force_N"),
+            "vibration": ("period_s", "damping_ratio", "gap_loaded_mm", "gap_unloaded_mm")}
     w = file.write
     w(f"{'case':<10} {'quantity':<24} {'paper':>20} {'gabriel':>10} {'energies2023':>13}\n")
     w("-" * 81 + "\n")
