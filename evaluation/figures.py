@@ -17,9 +17,10 @@ The figures (file names of :data:`FIGURES`, written by the command line):
 ``trajectory.png`` (:func:`trajectory_figure`)
     cart and UAV trajectories: a side view along the track (x against altitude above the
     rails, with the rails), a top view (x against y, the rails, as seen from above), and a
-    side view relative to the cart around touchdown or lift-off with the cart's plate, its
-    four boxes and the platform drawn at that instant: P2's trajectory figures of the
-    take-off (section 3.1) and landing (section 3.2) simulations.
+    side view relative to the cart around touchdown or lift-off with the cart and the UAV
+    drawn at that instant (the parts of ``envs.scene``'s list, as the renderers draw them):
+    P2's trajectory figures of the take-off (section 3.1) and landing (section 3.2)
+    simulations.
 ``heights.png`` (:func:`heights_figure`)
     UAV height and the cart's mean levitation gap over time: P2's take-off height figure
     and the landing altitude history.
@@ -53,10 +54,12 @@ from typing import Any, TypeAlias
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Polygon, Rectangle
+from matplotlib.patches import Polygon
+from scipy.spatial import ConvexHull
 
 from envs.physics.frames import quat_to_matrix
 from envs.recording import Trajectory, TrajectoryFormatError, load_trajectory
+from envs.scene import drawn_parts
 from evaluation.io import atomic_write
 
 TrajectoryLike: TypeAlias = "Trajectory | str | os.PathLike[str]"
@@ -367,69 +370,33 @@ def _reference_x(traj: Trajectory, scene: dict[str, Any] | None) -> np.ndarray:
     return x + _rotate_all(traj["uav_quat"])[:, 0, :] @ ref
 
 
-def _draw_rails_side(ax: Any, scene: dict[str, Any] | None, x0: float, x1: float,
-                     shift: float = 0.0) -> None:
-    """The rails (grey band below altitude 0) where the track is, in ``x0``-``x1``.
+def _outline(part: dict[str, Any], r: np.ndarray, p: np.ndarray, plane: tuple[int, int]
+             ) -> np.ndarray:
+    """A part's box posed by ``r``, ``p`` in ``f``, seen in two of its axes (z drawn up)."""
+    lo, hi = part["min_m"], part["max_m"]
+    corners = np.array([[(lo, hi)[(k >> j) & 1][j] for j in range(3)] for k in range(8)])
+    pts = (corners @ r.T + p)[:, plane] * [-1.0 if a == 2 else 1.0 for a in plane]
+    return pts[ConvexHull(pts).vertices]
 
-    ``shift``: the axes' x is the track's x less ``shift`` (a close-up about the cart).
+
+def _draw_parts(ax: Any, scene: dict[str, Any], body: str, plane: tuple[int, int],
+                pose: tuple[np.ndarray, np.ndarray] | None = None, shift: float = 0.0,
+                only: str = "", **style: Any) -> None:
+    """The parts of ``body`` named ``only...`` from the renderers' list (``envs.scene``).
+
+    Posed by ``pose`` (rotation, centre of mass; the track: none), seen in ``plane`` (two
+    axes of ``f``), x less ``shift``.
     """
-    if scene is None:
-        return
-    tr = scene["track"]
-    start = float(tr.get("start_x_m", 0.0))
-    a, b = max(x0, start - shift), min(x1, start + float(tr["length_m"]) - shift)
-    if a < b:
-        ax.add_patch(Rectangle((a, -float(tr["rail_height_m"])), b - a,
-                               float(tr["rail_height_m"]), color=_RAIL_COLOUR, alpha=0.6,
-                               lw=0, zorder=1, label="_rails"))
+    r, p = pose if pose is not None else (np.eye(3), np.zeros(3))
+    for part in drawn_parts(scene):
+        if part["body"] == body and part["name"].startswith(only):
+            pts = _outline(part, r, p, plane) - [shift, 0.0]
+            ax.add_patch(Polygon(pts, closed=True, gid=part["name"], **style))
 
 
-def _draw_cart_side(ax: Any, traj: Trajectory, i: int, scene: dict[str, Any], colour: str,
-                    x_ref: float) -> None:
-    """Plate, boxes and platform of the cart at sample ``i`` in x-z, x relative to ``x_ref``."""
-    cart = scene["cart"]
-    r = _rotate_all(traj["cart_quat"][i:i + 1])[0]
-    p = np.asarray(traj["cart_pos_f"][i], float)
-
-    def poly(corners_s: np.ndarray, **kw: Any) -> None:
-        f = corners_s @ r.T + p
-        ax.add_patch(Polygon(np.c_[f[:, 0] - x_ref, -f[:, 2]], closed=True, **kw))
-
-    def rect(xa: float, xb: float, za: float, zb: float) -> np.ndarray:
-        return np.array([[xa, 0.0, za], [xb, 0.0, za], [xb, 0.0, zb], [xa, 0.0, zb]])
-
-    cx, _, cz = cart["centre_s"]
-    hl, hh = 0.5 * cart["length_m"], 0.5 * cart["height_m"]
-    poly(rect(cx - hl, cx + hl, cz - hh, cz + hh), facecolor=colour, alpha=0.25,
-         edgecolor=colour, lw=1.0, zorder=3)
-    sx, _, sz = cart["box_size_m"]
-    for bx, _, bz in cart["boxes_s"]:
-        poly(rect(bx - sx / 2, bx + sx / 2, bz - sz, bz), facecolor=colour, alpha=0.55,
-             edgecolor=colour, lw=0.8, zorder=3)
-    top, pz = cz - hh, cart["platform_z_s"]
-    if pz < top:
-        poly(rect(cx - 0.07, cx + 0.07, pz, top), facecolor="none", edgecolor=colour, lw=1.0,
-             zorder=3)
-
-
-def _draw_uav_side(ax: Any, traj: Trajectory, i: int, scene: dict[str, Any], colour: str,
-                   x_ref: float) -> None:
-    """The UAV's fuselage and wing chord at sample ``i`` in x-z (as ``envs.render`` draws)."""
-    uav = scene["uav"]
-    r = _rotate_all(traj["uav_quat"][i:i + 1])[0]
-    p = np.asarray(traj["uav_pos_f"][i], float)
-    length, chord = float(uav["fuselage_length_m"]), float(uav["chord_m"])
-    rx, zc = float(uav["reference_b"][0]), float(uav["contact_b"][2])
-    nose, tail, fh = rx + 0.38 * length, rx - 0.62 * length, 0.09
-    body = np.array([[tail, 0.0, zc], [nose, 0.0, zc], [nose, 0.0, zc - fh],
-                     [tail, 0.0, zc - fh]])
-    wing = np.array([[rx - 0.75 * chord, 0.0, zc - fh], [rx + 0.25 * chord, 0.0, zc - fh],
-                     [rx + 0.25 * chord, 0.0, zc - fh - 0.02],
-                     [rx - 0.75 * chord, 0.0, zc - fh - 0.02]])
-    for corners, alpha in ((body, 0.15), (wing, 0.45)):
-        f = corners @ r.T + p
-        ax.add_patch(Polygon(np.c_[f[:, 0] - x_ref, -f[:, 2]], closed=True, facecolor=colour,
-                             alpha=alpha, edgecolor=colour, lw=0.8, zorder=2))
+def _pose(traj: Trajectory, body: str, i: int) -> tuple[np.ndarray, np.ndarray]:
+    return (_rotate_all(traj[f"{body}_quat"][i:i + 1])[0],
+            np.asarray(traj[f"{body}_pos_f"][i], float))
 
 
 def trajectory_figure(trajectories: Trajectories, path: str | os.PathLike[str] | None = None,
@@ -441,8 +408,8 @@ def trajectory_figure(trajectories: Trajectories, path: str | os.PathLike[str] |
     close-up instant marked. Middle: the same from above (x against y; y to the right of
     the track, drawn downwards as seen from above), with the rails. Bottom: the UAV's
     reference point relative to the cart's centre of mass, within ``closeup_m`` before and
-    after the cart, with the cart (plate, four boxes, platform) drawn at touchdown, else
-    lift-off, else the closest approach, each trajectory in its colour (true scale).
+    after the cart, with the cart's and the UAV's parts (``envs.scene``) drawn at touchdown,
+    else lift-off, else the closest approach, each trajectory in its colour (true scale).
     """
     items = _prepare(trajectories)
     fig = Figure(figsize=(9.0, 9.5), layout="constrained")
@@ -479,33 +446,26 @@ def trajectory_figure(trajectories: Trajectories, path: str | os.PathLike[str] |
         if near.any():
             z_close.append(float(np.nanmax(np.asarray(traj["uav_altitude_m"])[near])))
         focus_x.append(float(cart_p[i, 0]))
-        if scene is not None:
-            _draw_cart_side(close, traj, i, scene, colour, float(cart_p[i, 0]))
-            _draw_uav_side(close, traj, i, scene, colour, float(cart_p[i, 0]))
+        for body in ("cart", "uav") if scene is not None else ():
+            _draw_parts(close, scene, body, (0, 2), _pose(traj, body, i), float(cart_p[i, 0]),
+                        facecolor=colour, alpha=0.3, edgecolor=colour, lw=0.8, zorder=3)
         xs_all += [float(np.min(ux)), float(np.max(ux)), float(cart_p[:, 0].min()),
                    float(cart_p[:, 0].max())]
         ys_all += [float(np.min(uav_p[:, 1])), float(np.max(uav_p[:, 1]))]
     x0, x1 = min(xs_all), max(xs_all)
     pad = 0.03 * (x1 - x0) + 0.5
     scene = next((s for s in scenes if s is not None), None)
-    _draw_rails_side(side, scene, x0 - pad, x1 + pad)
-    _draw_rails_side(close, scene, -closeup_m, closeup_m, shift=focus_x[0])
+    rails = {"only": "rail", "color": _RAIL_COLOUR, "alpha": 0.6, "lw": 0, "zorder": 1}
+    if scene is not None:
+        _draw_parts(side, scene, "track", (0, 2), **rails)
+        _draw_parts(close, scene, "track", (0, 2), shift=focus_x[0], **rails)
+        _draw_parts(top, scene, "track", (0, 1), **rails)
+        ys_all += [min(scene["track"]["rails_y_m"]), max(scene["track"]["rails_y_m"])]
     side.set_xlim(x0 - pad, x1 + pad)
     side.set_xlabel("x along the track [m]")
     side.set_ylabel("altitude above the rails [m]")
     side.set_title("side view (UAV reference point; thick: cart; grey: rails; dot: the "
                    "close-up's instant)")
-    # top view
-    if scene is not None:
-        tr = scene["track"]
-        start = float(tr.get("start_x_m", 0.0))
-        a, b = max(x0 - pad, start), min(x1 + pad, start + float(tr["length_m"]))
-        if a < b:
-            for y in tr["rails_y_m"]:
-                w = float(tr["rail_width_m"])
-                top.add_patch(Rectangle((a, y - w / 2), b - a, w, color=_RAIL_COLOUR,
-                                        alpha=0.6, lw=0, zorder=1, label="_rails"))
-        ys_all += [min(tr["rails_y_m"]), max(tr["rails_y_m"])]
     yc, yh = 0.5 * (min(ys_all) + max(ys_all)), 0.5 * (max(ys_all) - min(ys_all)) + 0.5
     top.set_xlim(x0 - pad, x1 + pad)
     top.set_ylim(yc + yh, yc - yh)  # y (right of the track) downwards: as seen from above

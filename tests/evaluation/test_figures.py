@@ -10,7 +10,7 @@ import pytest
 
 from envs.physics import load_params
 from envs.recording import CHANNELS, Trajectory, TrajectoryFormatError, save_trajectory
-from envs.scene import scene_description
+from envs.scene import drawn_parts, scene_description
 from evaluation import figures
 
 SCENE = scene_description(load_params("gabriel", warn=False), 250.0)
@@ -243,10 +243,13 @@ def test_closeup_draws_cart_boxes_at_the_event(tmp_path):
     close = fig.axes[2]
     i = int(np.searchsorted(traj["t"], 0.8))
     x_cart = float(traj["cart_pos_f"][i, 0])
-    # plate, four boxes, platform, fuselage, wing
-    assert len(close.patches) >= 1 + 4 + 1 + 2 + 1  # and the rails band
-    box_x = sorted(float(np.mean(p.get_xy()[:-1, 0])) for p in close.patches
-                   if isinstance(p, figures.Polygon) and p.get_alpha() == 0.55)
-    expected = sorted(b[0] for b in SCENE["cart"]["boxes_s"])
-    np.testing.assert_allclose(box_x, expected, atol=1e-6)  # cart level: boxes at their x
+    # every part of cart and UAV in the renderers' list, and the rails
+    names = [p["name"] for p in drawn_parts(SCENE) if p["body"] != "track"]
+    drawn = [p.get_gid() for p in close.patches]
+    assert sorted(drawn) == sorted([*names, "rail 1", "rail 2"])
+    boxes = {p.get_gid(): p for p in close.patches if p.get_gid().startswith("box ")}
+    box_x = [float(np.mean(boxes[f"box {k + 1}"].get_xy()[:-1, 0])) for k in range(4)]
+    # cart level: each box at its x about the cart's centre of mass, 9 cm long
+    np.testing.assert_allclose(box_x, [b[0] for b in SCENE["cart"]["boxes_s"]], atol=1e-6)
+    assert np.ptp(boxes["box 1"].get_xy()[:, 0]) == pytest.approx(SCENE["cart"]["box_size_m"][0])
     assert x_cart == pytest.approx(1.6, abs=0.02)
