@@ -44,7 +44,7 @@ from envs.physics import LauncherSim, Phase, kernel, load_params, rest_state, ua
 from envs.physics import quantities as qty
 from envs.physics.kernel import CAPTURED, jit
 from envs.physics.prediction import UavFlight
-from envs.physics.state import CART_VX, UAV, UAV_Z
+from envs.physics.state import CART_QUAT, CART_VX, CART_X, UAV, UAV_QUAT, UAV_VX, UAV_Z
 from envs.scenarios import ScenarioSet, Track, resolve
 from envs.scene import scene_description
 from envs.task import RENDER_MODES, Task
@@ -613,7 +613,7 @@ class LandingTask(Task):
             "pitch_rad", "glide_path_error_m", "airspeed_error_mps")}
         res["crashed"] = np.zeros(k, dtype=bool)
         done = np.zeros(k, dtype=bool)
-        y = flight.uav
+        y = flight.uav  # the state's UAV rows (13-25): position 0-2, velocity 7-9
         limit = self.cfg.time_limit_s if t_max_s is None else t_max_s
         for _ in range(int(round(limit / self.dt))):
             height, speed = -y[2], np.sqrt(y[7] ** 2 + y[8] ** 2 + y[9] ** 2)
@@ -702,6 +702,7 @@ class LandingTask(Task):
 (_MISSED, _HIT_TRACK, _BOX, _TRACK_END, _LIMIT, _CRASHED, _TIPPED) = (FAILURES.index(f) for f in (
     "missed_platform", "hit_track", "box_contact", "track_end", "structural_limit", "crashed",
     "tipped"))
+_QS, _QB = CART_QUAT.start, UAV_QUAT.start  # the cart's and the UAV's quaternion rows
 
 
 @jit
@@ -724,25 +725,25 @@ def _settle_kernel(y, P, raw, force, v_before, phase, latched, miss_t, box_t, td
                                                              c[21])
     for i in range(y.shape[1]):
         p = P[i]
-        energy[i] += abs(force[i]) * 0.5 * abs(v_before[i] + y[7, i]) * dt
-        max_track[i] = max(max_track[i], abs(y[0, i]))
+        energy[i] += abs(force[i]) * 0.5 * abs(v_before[i] + y[CART_VX, i]) * dt
+        max_track[i] = max(max_track[i], abs(y[CART_X, i]))
         max_cart_pitch[i] = max(max_cart_pitch[i], abs(raw[11, i]))
         captured = phase[i] == CAPTURED
         box = not np.isnan(box_t[i])
-        rb = kernel._mat(y[16, i], y[17, i], y[18, i], y[19, i])
+        rb = kernel._mat(y[_QB, i], y[_QB + 1, i], y[_QB + 2, i], y[_QB + 3, i])
         # the failures in FAILURES order; the first that holds is the copy's
         missed = not np.isnan(miss_t[i])
         hit_track = False
-        if not captured and v1 == 0.0:
+        if not captured and v1 == 0.0:  # Landing-v1 has the ground instead (crashed)
             c0, c1, c2 = p[kernel.CONTACT_REL], p[kernel.CONTACT_REL + 1], \
                 p[kernel.CONTACT_REL + 2]
-            hit_track = -(((y[15, i] + rb[6] * c0) + rb[7] * c1) + rb[8] * c2) <= 0.0
-        off_track = y[0, i] > end_x or y[0, i] < begin_x
+            hit_track = -(((y[UAV_Z, i] + rb[6] * c0) + rb[7] * c1) + rb[8] * c2) <= 0.0
+        off_track = y[CART_X, i] > end_x or y[CART_X, i] < begin_x
         over_limit = peak[i] > limit
         crashed = tipped = False
         if v1 != 0.0:
             if captured and not np.isnan(td_t[i]):  # the slide and tilt since touchdown
-                rs = kernel._mat(y[3, i], y[4, i], y[5, i], y[6, i])
+                rs = kernel._mat(y[_QS, i], y[_QS + 1, i], y[_QS + 2, i], y[_QS + 3, i])
                 com = kernel._com_in_cart(p, y[:, i])
                 if np.isnan(slide0[0, i]):
                     slide0[0, i], slide0[1, i] = com[0], com[1]
@@ -761,9 +762,15 @@ def _settle_kernel(y, P, raw, force, v_before, phase, latched, miss_t, box_t, td
         if new_fail:
             failure[i] = fail
         is_box = fail == _BOX
+        # a box contact after capture (a sink rate no cart motion can absorb) is recorded but
+        # lets the landing finish (unless box_contact_ends says "always"), and so does a UAV
+        # tipped on the platform; leaving the track always ends the episode, whatever came
+        # before (a cart that ran on after such a box contact left the rails and the model)
         runs_on = (box and captured and is_box and before_capture != 0.0) or fail == _TIPPED
         ends = (fail >= 0 and not runs_on) or off_track
-        stopped = captured and abs(y[7, i]) < speed_ok and abs(y[20, i] - y[7, i]) < speed_ok
+        # at rest: the cart, and the UAV on it (not still sliding in; on the platform: latched)
+        v_cart = y[CART_VX, i]
+        stopped = captured and abs(v_cart) < speed_ok and abs(y[UAV_VX, i] - v_cart) < speed_ok
         if v1 != 0.0:
             stopped = stopped and latched[i]
         success = stopped and failure[i] < 0
@@ -781,6 +788,8 @@ def _settle_kernel(y, P, raw, force, v_before, phase, latched, miss_t, box_t, td
             close = w_height / (w_height + h)
             phi_p = -w_pos * min(miss, 50.0) / 10.0
             phi_v = -w_speed * close * min(abs(raw[3, i]), 20.0) / 5.0
+        # potential-based shaping (Ng et al. 1999): gamma phi(s') - phi(s); a box contact
+        # (typically the unavoidable hard touchdown) costs w_box, the other failures w_failure
         terms[0, i] = gamma * phi_p - phi[0, i]
         terms[1, i] = gamma * phi_v - phi[1, i]
         terms[2, i] = -w_force * dt * step_peak[i] / limit
