@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from envs.physics.kernel import AVAILABLE as COMPILED
 from envs.physics.kernel import jit
 from envs.physics.stateful import Stateful
 
@@ -59,9 +60,20 @@ def normal(keys: np.ndarray, counters: np.ndarray, k: int) -> np.ndarray:
 
 
 def _drawn(keys: np.ndarray, counters: np.ndarray, k: int, gaussian: bool) -> np.ndarray:
-    with np.errstate(over="ignore"):  # uint64 wraps (plain Python where numba is absent)
-        return _draw(np.asarray(keys, dtype=np.uint64), np.asarray(counters, dtype=np.uint64),
-                     k, gaussian)
+    return run(_draw, np.asarray(keys, dtype=np.uint64), np.asarray(counters, dtype=np.uint64),
+               k, gaussian)
+
+
+def run(loop: Any, *args: Any) -> Any:
+    """``loop(*args)``, a compiled loop that draws from the streams.
+
+    Their uint64 arithmetic wraps by design; where numba is absent the loop runs as plain
+    Python, told not to warn about it.
+    """
+    if COMPILED:
+        return loop(*args)
+    with np.errstate(over="ignore"):
+        return loop(*args)
 
 
 @jit

@@ -266,11 +266,10 @@ class Telemetry(Stateful):
             raise RuntimeError(f"Telemetry.step: copies {missing[:10].tolist()} were never "
                                "reset")
         true = self._sample(sample, self.n)
-        with np.errstate(over="ignore"):  # the streams' uint64 (plain Python without numba)
-            _step(true, self.dt, self.rate_hz, self.steps, self.noise_keys, self.noise_counters,
-                  self.noise_std, self.n_taken, self.drop_keys, self.drop_counters,
-                  self.dropout, self.n_lost, self.n_kept, self.buf_value, self.buf_taken,
-                  self.buf_arrive, self.delay_steps, self.held, self.held_step)
+        R.run(_step, true, self.dt, self.rate_hz, self.steps, self.noise_keys,
+              self.noise_counters, self.noise_std, self.n_taken, self.drop_keys,
+              self.drop_counters, self.dropout, self.n_lost, self.n_kept, self.buf_value,
+              self.buf_taken, self.buf_arrive, self.delay_steps, self.held, self.held_step)
         return self.held.copy()
 
     def _take(self, idx: np.ndarray, true: np.ndarray) -> np.ndarray:

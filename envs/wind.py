@@ -95,9 +95,8 @@ class DrydenBatch(Stateful):
         """Advance every copy by ``dt`` (exact discretisation, fresh noise per copy)."""
         st = self.streams
         row = (self.n,)
-        with np.errstate(over="ignore"):  # the streams' uint64 (plain Python without numba)
-            _step(float(dt), per_copy(height_m, row), per_copy(airspeed_mps, row), self.w20,
-                  self.u, self.x, st.keys, st.counters)
+        R.run(_step, float(dt), per_copy(height_m, row), per_copy(airspeed_mps, row), self.w20,
+              self.u, self.x, st.keys, st.counters)
 
 
 @jit
