@@ -310,6 +310,7 @@ def _step(true, dt, rate, steps, noise_keys, noise_counters, noise_std, n_taken,
     used = np.uint64(2 * ((m + 1) // 2))
     for i in range(n):
         steps[i] += 1
+        # samples due by step j: floor((j dt + 1e-9) rate) + 1; one is taken when that grew
         due = (np.floor((steps[i] * dt + TOL_S) * rate[i])
                > np.floor(((steps[i] - 1) * dt + TOL_S) * rate[i]))
         if due:
@@ -327,6 +328,7 @@ def _step(true, dt, rate, steps, noise_keys, noise_counters, noise_std, n_taken,
                 buf_taken[i, slot] = steps[i]
                 buf_arrive[i, slot] = steps[i] + delay_steps[i]
                 n_kept[i] += 1
+        # the newest arrived sample in the ring replaces the held one when it is newer
         best, slot = -2, 0
         for j in range(depth):
             c = buf_taken[i, j] if buf_arrive[i, j] <= steps[i] else -1
