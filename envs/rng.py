@@ -103,9 +103,9 @@ def _draw(keys, counters, k, gaussian):
     return out
 
 
-def draws_used(k: int, kind: str = "normal") -> int:
-    """How far a copy's counter advances for ``k`` draws of ``kind``."""
-    return 2 * ((k + 1) // 2) if kind == "normal" else k
+def draws_used(k: int) -> int:
+    """How far a copy's counter advances for ``k`` normals (Box-Muller uses them in pairs)."""
+    return 2 * ((k + 1) // 2)
 
 
 class Streams(Stateful):
