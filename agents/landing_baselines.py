@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.estimation import CAFilter
 from envs.landing import LandingConfig, decode, speed_action
 from envs.physics.state import CART_VX, CART_X
 from envs.physics.stateful import Stateful
@@ -336,6 +337,201 @@ class Intercept(LandingController):
         return np.where(captured, self.brake_to_track(o), v)
 
 
+class Kalman(Intercept):
+    """Intercept's guidance on a Kalman estimate of the UAV, latency compensated.
+
+    The strongest deployable classical controller of the suite (docs/agents.md, "The
+    kalman baseline"). Per axis (along the track, height) a constant-acceleration Kalman
+    filter (``agents.estimation.CAFilter``) tracks the UAV's contact point P in the track
+    frame from the telemetry samples: each sample is taken at its own time (now less the
+    sensor delay less its age, observation row 15), the filter is predicted to that time
+    and updated with the sampled position and velocity; between samples and through
+    dropouts it is only predicted. The along-track measurement is P's offset from the
+    platform centre plus the cart's own position, which a one-state filter estimates from
+    the cart's odometry (its speed, integrated) and its track position; the cart's estimate
+    cancels again when the offset is formed, so its error does not reach the guidance.
+    Where the observation is delayed, the cart's position and speed are carried through
+    the delay with the speed commands sent since and the speed loop's model (the cart's
+    nominal mass and the loop's gain). For the guidance both are predicted to now plus
+    ``lead_s``: the along-track offset, the relative speed and the UAV's acceleration
+    enter intercept's zero-effort-miss/velocity law, and the time to go comes from the
+    predicted height, climb rate and vertical acceleration (until the lowest skid pad
+    touches, with ``skid_touchdown``), never shorter than ``horizon_ages`` times the
+    data's age nor than ``min_time_to_go_s``.
+
+    Settings: ``kalman`` in the task config (process noise as white-jerk spectral
+    densities, measurement noise: "link", the episode's configured telemetry noise plus the
+    sensor noise where the scenario turns it on, as the reset ``info`` says). Without a
+    reset ``info`` a copy keeps the sensors it had (at first: an ideal link, no sensor noise).
+    """
+
+    name = "kalman"
+    STATE = (*Intercept.STATE, "cart", "cart_v", "cart_now", "commands", "r", "r_cart",
+             "noisy", "link", "delay", "age_prev")
+    PARTS = ("fx", "fz")
+    #: the cart's odometry error per control step (the integration of its speed) [m]
+    ODOMETRY_M = 1e-3
+    #: the longest sensor delay carried through (control steps; a scenario allows 10)
+    MAX_DELAY = 10
+
+    def __init__(self, config: LandingConfig, num_envs: int, **kw: Any):
+        super().__init__(config, num_envs, **kw)
+        kc = config.kalman
+        if kc is None:
+            raise ValueError("kalman needs the task config's 'kalman' settings (Landing-v1's "
+                             "configs/tasks/landing-v1.yaml)")
+        self.kc = kc
+        n = num_envs
+        self.t_min = kc.min_time_to_go_s
+        self.fx = CAFilter(n, kc.jerk_psd_along_m2ps5)
+        self.fz = CAFilter(n, kc.jerk_psd_height_m2ps5)
+        self.lead = self.t_resp if kc.lead_s == "lag" else float(kc.lead_s)
+        #: the speed loop's share of a speed error closed in one control step (free cart)
+        self.loop_gain = min(self.dt / self.t_resp, 1.0)
+        noise = config.observation.noise_std
+        #: the cart's sensor noise (variances) where a scenario turns it on: P's offset,
+        #: height, the two relative velocities, the cart's position and speed
+        self.sensor_var = np.array([noise.get(k, 0.0) ** 2 for k in (
+            "rel_x_m", "rel_z_m", "rel_vx_mps", "rel_vz_mps", "track_left_m",
+            "cart_speed_mps")])
+        self.link = np.zeros((3, n))  # the telemetry's position, height, velocity noise [m, m/s]
+        self.noisy = np.zeros(n, dtype=bool)
+        self.r = np.zeros((4, n))  # measurement variances: along p, v; height p, v
+        self.r_cart = np.zeros((2, n))  # the cart's position and speed measurement variances
+        self.delay = np.zeros(n, dtype=int)  # the observation's delay [control steps]
+        self.cart = np.full((2, n), np.nan)  # the cart's position (observed time), variance
+        self.cart_v = np.zeros(n)  # the cart's last measured speed
+        self.cart_now = np.zeros((2, n))  # the cart's position and speed now
+        self.commands = np.zeros((self.MAX_DELAY, n))  # speed commands sent, newest first
+        self.age_prev = np.full(n, np.inf)
+        self.skid_dx = load_uav_skids(config)  # the skid pads' body x relative to P [m]
+        self._set_noise(np.arange(n))
+
+    def reset(self, idx: Any, info: dict[str, np.ndarray] | None = None) -> None:
+        super().reset(idx, info)
+        idx = np.atleast_1d(np.arange(self.n)[idx])
+        if info is not None:
+            if "sensor_noise" in info:
+                self.noisy[idx] = np.asarray(info["sensor_noise"], dtype=bool)
+                delay = np.asarray(info["sensor_delay_steps"], dtype=int)
+                if np.any((delay < 0) | (delay > self.MAX_DELAY)):
+                    raise ValueError(f"kalman: sensor_delay_steps = {delay.max()} is not "
+                                     f"allowed: must lie in [0, {self.MAX_DELAY}]")
+                self.delay[idx] = delay
+            for j, key in enumerate(("position_noise_m", "height_noise_m",
+                                     "velocity_noise_mps")):
+                if f"telemetry_{key}" in info:
+                    self.link[j, idx] = info[f"telemetry_{key}"]
+            self._set_noise(idx)
+        self.fx.ready[idx] = False
+        self.fz.ready[idx] = False
+        self.cart[:, idx] = np.nan
+        self.cart_v[idx] = 0.0
+        self.cart_now[:, idx] = 0.0
+        self.commands[:, idx] = 0.0
+        self.age_prev[idx] = np.inf
+
+    def _set_noise(self, idx: np.ndarray) -> None:
+        """The measurement variances of copies ``idx`` from their link and sensors."""
+        kc, sv = self.kc, self.sensor_var
+        on = self.noisy[idx].astype(float)
+
+        def sigma(setting: Any, link: np.ndarray) -> np.ndarray:
+            return link if setting == "link" else np.full(idx.size, float(setting))
+
+        pos = sigma(kc.position_noise_m, self.link[0, idx])
+        hgt = sigma(kc.height_noise_m, self.link[1, idx])
+        vel = sigma(kc.velocity_noise_mps, self.link[2, idx])
+        fm, fv = kc.noise_floor_m ** 2, kc.noise_floor_mps ** 2
+        self.r[0, idx] = np.maximum(pos**2 + on * sv[0], fm)
+        self.r[1, idx] = np.maximum(vel**2 + on * (sv[2] + sv[5]), fv)
+        self.r[2, idx] = np.maximum(hgt**2 + on * sv[1], fm)
+        self.r[3, idx] = np.maximum(vel**2 + on * sv[3], fv)
+        self.r_cart[0, idx] = on * sv[4]
+        self.r_cart[1, idx] = on * sv[5]
+
+    def _track_cart(self, o: dict[str, np.ndarray]) -> None:
+        """The cart at the observation's time (odometry and track position) and now.
+
+        A one-state filter: the position is carried by the measured speed (trapezoidal)
+        and corrected by the measured track position. Through the observation's delay
+        the cart's speed follows the commands sent since, by the speed loop's model.
+        """
+        x_m, v_m = self.cart_x(o), o["cart_speed_mps"]
+        fresh = np.isnan(self.cart[0])
+        var = self.cart[1] + 0.5 * self.r_cart[1] * self.dt**2 + self.ODOMETRY_M**2
+        pred = self.cart[0] + 0.5 * (self.cart_v + v_m) * self.dt
+        gain = var / (var + self.r_cart[0])
+        self.cart[0] = np.where(fresh, x_m, pred + gain * (x_m - pred))
+        self.cart[1] = np.where(fresh, self.r_cart[0], (1.0 - gain) * var)
+        self.cart_v = v_m
+        x, v = self.cart[0].copy(), v_m.copy()
+        for j in range(int(self.delay.max(initial=0)) - 1, -1, -1):  # oldest command first
+            on = j < self.delay
+            v_next = v + self.loop_gain * (self.commands[j] - v)
+            x = np.where(on, x + 0.5 * (v + v_next) * self.dt, x)
+            v = np.where(on, v_next, v)
+        self.cart_now[0], self.cart_now[1] = x, v
+
+    def command(self, o: dict[str, np.ndarray], captured: np.ndarray) -> np.ndarray:
+        e, de, a_t, t_go = self.estimate(o)
+        x, v_cart = self.cart_now
+        v = np.where(captured, self.brake_to_track(dict(o, cart_speed_mps=v_cart)),
+                     self.guide(e, de, a_t, t_go, x, v_cart))
+        self.commands[1:] = self.commands[:-1]
+        self.commands[0] = v
+        return v
+
+    def estimate(self, o: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+        """``(e, de, a_t, t_go)`` from the filters, predicted to now plus the lead."""
+        self._track_cart(o)
+        age = o["telemetry_age_s"] if "telemetry_age_s" in o else np.zeros(self.n)
+        delay_s = self.delay * self.dt
+        t_sample = self.t - delay_s - age
+        new = ~self.fx.ready | (age < self.age_prev + 0.5 * self.dt)
+        self.age_prev = age
+        zx = np.stack([o["rel_x_m"] + self.cart[0], o["rel_vx_mps"] + o["cart_speed_mps"]])
+        zz = np.stack([o["rel_z_m"], o["rel_vz_mps"]])
+        rx = np.stack([self.r[0] + self.cart[1], self.r[1]])
+        rz = self.r[2:]
+        upd = np.flatnonzero(new & self.fx.ready)
+        first = np.flatnonzero(~self.fx.ready)
+        if first.size:
+            a0 = self.kc.accel_prior_mps2 ** 2
+            self.fx.start(first, t_sample[first], zx[:, first], rx[:, first], a0)
+            self.fz.start(first, t_sample[first], zz[:, first], rz[:, first], a0)
+        if upd.size:
+            self.fx.update(upd, t_sample[upd], zx[:, upd], rx[:, upd])
+            self.fz.update(upd, t_sample[upd], zz[:, upd], rz[:, upd])
+        t_pred = self.t + self.lead
+        sx, _ = self.fx.predicted(t_pred)
+        x_cart, v_cart = self.cart_now
+        e = sx[0] - (x_cart + v_cart * self.lead) - self.kc.aim_m
+        de = sx[1] - v_cart - self.kc.aim_speed_mps
+        # the time to go from the height filter at its last sample (straight-line, or the
+        # quadratic where the UAV accelerates downwards), less the time since: carrying the
+        # flare's deceleration forward over a long age would predict the sink away
+        h = self.fz.s[0]
+        if self.kc.skid_touchdown:  # the lowest skid pad, at the sampled pitch
+            s = np.sin(o["uav_pitch_rad"])
+            h = h + np.min(self.skid_dx[:, None] * s[None, :], axis=0)
+        t_go = self.time_to_touchdown(np.maximum(h, 0.0), self.fz.s[1], self.fz.s[2]) - (
+            t_pred - self.fz.t)
+        return e, de, sx[2], np.maximum(t_go, self.kc.horizon_ages * (age + delay_s))
+
+
+def load_uav_skids(config: LandingConfig) -> np.ndarray:
+    """The skid pads' positions along the UAV's body axis relative to P [m]."""
+    import warnings
+
+    from envs.physics import load_params
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        uav = load_params(config.physics).uav
+    return np.asarray(uav.skid_points_m, dtype=float)[:, 0] - float(uav.contact_point_m[0])
+
+
 class Oracle(Intercept):
     """The intercept law fed with the truth: the physical floor, not deployable.
 
@@ -387,4 +583,4 @@ class Oracle(Intercept):
         return np.where(captured, self.brake_to_track(o), v)
 
 
-BASELINES = {c.name: c for c in (Uncontrolled, Follow, Intercept, Oracle)}
+BASELINES = {c.name: c for c in (Uncontrolled, Follow, Intercept, Kalman, Oracle)}

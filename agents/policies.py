@@ -23,7 +23,7 @@ import numpy as np
 from envs import registry
 
 PRETRAINED = Path(__file__).resolve().parent / "pretrained"
-LANDING_BASELINES = ("uncontrolled", "follow", "intercept", "oracle")
+LANDING_BASELINES = ("uncontrolled", "follow", "intercept", "kalman", "oracle")
 LANDING_IDS = registry.LANDING_IDS
 TAKEOFF_BASELINES = ("optimizer",)
 

@@ -24,26 +24,35 @@ Scenarios are data under ``configs/scenarios/v1/`` (one YAML per named scenario,
 ``sensors``
     Landing-v0's Gaussian observation noise and whole-step delay, on top.
 
+``plant``
+    how the plant departs from the nominal values the baselines assume (``mismatch``):
+    factor ranges on the UAV's and the cart's mass, the motor's force limit, the speed
+    loop's lag, the suspension's stiffness and the cart's drag, drawn per episode;
+``gust``
+    a discrete 1-cosine gust on short final (``gust-front``, MIL-F-8785C), drawn per
+    episode.
+
 A scenario may instead give ``uav`` (Landing-v0's start of a passive UAV with the papers'
 fixed controls, ``envs.scenarios.UAVStart``): ``paper-landing`` stays the papers' case.
 
-Resolution mirrors ``envs.scenarios``: a name, a suite, ``random:SEED:N`` or ``default``
-(the pool of the task config). Draws whose approach the UAV cannot fly (no trim within the
+Specs resolve along :func:`envs.scenarios.resolve`'s path with :class:`ApproachWorld`: a
+name, a suite, ``random:SEED:N`` or ``default`` (the pool of the task config), and the
+further training distribution ``degraded-train`` (its pool) or ``degraded-train:SEED:N``.
+Draws whose approach the UAV cannot fly (no trim within the
 actuator limits with a margin: a steep glide in a tailwind needs negative thrust), whose
 calm-air touchdown (steady wind, no gusts, the autopilot flying: a UAV-only flight at
 :data:`SCREEN_DT_S`) misses the usable track, or which the cart could not reach from rest (the
 touchdown closer than ``v^2 / (2 a)`` with ``a = REACH_ACCEL_MPS2``) are redrawn; a named
-scenario that fails these checks is an error. Sets are cached per process and on disk
-like Landing-v0's.
+scenario that fails these checks is an error.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import functools
 import hashlib
 import json
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -56,28 +65,27 @@ from envs.autopilot import (
     default_settings,
     for_model,
 )
-from envs.config import CONFIGS, ConfigError, build, field_range, read_yaml
+from envs.config import CONFIGS, ConfigError, build, field_range
 from envs.physics import LauncherParams, PhysicsModel, uav_flight_state
 from envs.physics.prediction import platform_altitude_m, predict_touchdown
 from envs.physics.trim import trim_glide
-from envs.scenarios import SCREEN_DT_S as PASSIVE_SCREEN_DT_S
+from envs.passive import SCREEN_DT_S as PASSIVE_SCREEN_DT_S
+from envs.passive import UAV_FIELDS
 from envs.scenarios import (
+    DISTRIBUTION,
     W20_MPS,
+    Request,
     SensorSpec,
     Track,
     UAVStart,
-    cache_load,
-    cache_save,
-    check_spec,
-    named_scenarios,
-    random_spec,
+    check_range,
+    distribution_data,
+    resolve,
     scenario_data,
-    screen,
-    suites,
 )
 
 V1_DIR = CONFIGS / "scenarios" / "v1"
-CACHE_VERSION = 1
+CACHE_VERSION = 2  # 2: the plant and gust ranges
 #: step of the calm-air screening flights: the autopilot's loops at 250 Hz; touchdown points
 #: within 1 mm of the 2 ms flight (measured on 512 draws), at half the cost
 SCREEN_DT_S = 0.004
@@ -129,6 +137,67 @@ class TelemetrySpec:
     dropout: float = field_range(0.0, 0.99, default=0.0, doc="probability of a lost sample")
 
 
+#: the plant's factors (:class:`PlantSpec`), in the order they are drawn at a reset
+PLANT = ("uav_mass", "cart_mass", "motor_force", "speed_loop_lag", "levitation_stiffness",
+         "cart_drag")
+#: the discrete gust's quantities (:class:`GustSpec`), in the order they are drawn
+GUST = ("along_mps", "down_mps", "length_m", "lead_s")
+
+
+def _factor(lo: float, hi: float, doc: str) -> Any:
+    return field_range(lo, hi, default=(1.0, 1.0), doc=doc)
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """How the plant departs from the nominal values the baselines assume.
+
+    Each a range ``[lo, hi]`` of a factor on the nominal value, drawn uniformly per copy at
+    every reset (its own random stream: ``envs.landing``); ``[1, 1]`` is the nominal
+    plant. What each factor scales: docs/envs.md, "The degraded world".
+    """
+
+    uav_mass: tuple[float, float] = _factor(0.05, 10.0, "the UAV's mass")
+    cart_mass: tuple[float, float] = _factor(0.05, 10.0, "the cart's mass")
+    motor_force: tuple[float, float] = _factor(0.05, 1.0, "the motor's force limit")
+    speed_loop_lag: tuple[float, float] = _factor(0.1, 10.0, "the speed loop's time "
+                                                  "constant (its gains divided by it)")
+    levitation_stiffness: tuple[float, float] = _factor(0.05, 10.0, "every stiffness of the "
+                                                        "suspension")
+    cart_drag: tuple[float, float] = _factor(0.0, 100.0, "the cart's drag area")
+
+    def __post_init__(self) -> None:
+        for f in PLANT:
+            check_range(f"plant.{f}", *getattr(self, f))
+
+    @property
+    def nominal(self) -> bool:
+        """Every factor exactly 1."""
+        return all(getattr(self, f) == (1.0, 1.0) for f in PLANT)
+
+
+@dataclass(frozen=True)
+class GustSpec:
+    """A discrete gust on short final (MIL-F-8785C's 1-cosine shape), drawn per copy.
+
+    With ``x`` the distance the UAV has flown into it, each component is
+    ``V/2 (1 - cos(pi x / d))`` for ``0 <= x <= d`` and ``V`` beyond (``d``: the gust
+    length); the UAV enters it ``lead_s`` before its calm-air touchdown. The magnitudes of
+    ``V`` are drawn within the ranges, each with its sign drawn too (a head- or tailwind
+    gust, an up- or downdraft).
+    """
+
+    along_mps: tuple[float, float] = field_range(0.0, 15.0, doc="|V| along the track [m/s]")
+    down_mps: tuple[float, float] = field_range(0.0, 10.0, doc="|V| vertical [m/s]")
+    length_m: tuple[float, float] = field_range(1.0, 500.0, doc="gust length d [m]")
+    lead_s: tuple[float, float] = field_range(0.0, 20.0, doc="entered this long before the "
+                                              "calm-air touchdown [s]")
+
+    def __post_init__(self) -> None:
+        for f in GUST:
+            check_range(f"gust.{f}", *getattr(self, f))
+
+
 @dataclass(frozen=True)
 class ApproachScenario:
     """One Landing-v1 scenario: an autopilot approach (or a passive UAV: ``uav``)."""
@@ -140,6 +209,8 @@ class ApproachScenario:
     wind: WindV1 = field(default_factory=WindV1)
     telemetry: TelemetrySpec = field(default_factory=TelemetrySpec)
     sensors: SensorSpec = field(default_factory=SensorSpec)
+    plant: PlantSpec = field(default_factory=PlantSpec)
+    gust: GustSpec | None = None
     description: str = ""
 
     def __post_init__(self) -> None:
@@ -173,13 +244,26 @@ class ApproachDistribution:
     dropout: tuple[float, float] = field_range(0.0, 0.99, default=(0.0, 0.0))
     sensor_noise: bool = False
     delay_steps: int = field_range(0, 10, default=0)
+    #: the degradations mixed in, each on for a draw with its odds (off: the ideal link,
+    #: no sensor noise or delay, the nominal plant, no gust)
+    link_odds: float = field_range(0.0, 1.0, default=1.0)
+    sensor_odds: float = field_range(0.0, 1.0, default=1.0)
+    plant: PlantSpec = field(default_factory=PlantSpec)
+    plant_odds: float = field_range(0.0, 1.0, default=1.0)
+    gust: GustSpec | None = None
+    gust_odds: float = field_range(0.0, 1.0, default=1.0)
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            if isinstance(v, tuple) and v[0] > v[1]:
-                raise ConfigError(f"distribution.{f.name} = [{v[0]}, {v[1]}] is not allowed: "
-                                  "lo > hi")
+            if isinstance(v, tuple):
+                check_range(f"distribution.{f.name}", *v)
+
+    @property
+    def mixes(self) -> bool:
+        """Whether draws mix degradations in (a draw then takes more random numbers)."""
+        return (self.link_odds, self.sensor_odds, self.plant_odds, self.gust_odds) != (
+            1.0, 1.0, 1.0, 1.0) or not self.plant.nominal or self.gust is not None
 
 
 @dataclass(frozen=True)
@@ -213,6 +297,14 @@ class ApproachSet:
     trim_pitch_rad: np.ndarray
     settings: dict[str, np.ndarray]  #: autopilot settings per scenario (every gain)
     telemetry: dict[str, np.ndarray]  #: TELEMETRY -> (K,)
+    plant: dict[str, np.ndarray]  #: PLANT -> (2, K): each factor's range, drawn at reset
+    gust: dict[str, np.ndarray]  #: GUST -> (2, K): the gust's ranges (where gust_on)
+    gust_on: np.ndarray  #: (K,) bool: a discrete gust on short final
+
+    @property
+    def mismatched(self) -> bool:
+        """Whether any scenario's plant departs from the nominal values."""
+        return bool(np.any(np.stack(list(self.plant.values())) != 1.0))
 
     def __len__(self) -> int:
         return len(self.names)
@@ -225,15 +317,21 @@ class ApproachSet:
 
 
 # ---- loading ------------------------------------------------------------------------------
-def load_approach_scenario(name: str) -> ApproachScenario:
+def load_approach_scenario(name: str, directory: Path | None = None) -> ApproachScenario:
     """A named Landing-v1 scenario from ``configs/scenarios/v1/<name>.yaml``."""
-    return build(ApproachScenario, scenario_data(name, V1_DIR), f"scenario {name}: ")
+    return build(ApproachScenario, scenario_data(name, directory or V1_DIR),
+                 f"scenario {name}: ")
 
 
-def load_approach_distribution() -> ApproachDistribution:
-    """The Landing-v1 training distribution (``configs/scenarios/v1/distribution.yaml``)."""
-    return build(ApproachDistribution, read_yaml(V1_DIR / "distribution.yaml"),
-                 "distribution.")
+def load_approach_distribution(name: str = DISTRIBUTION, directory: Path | None = None
+                               ) -> ApproachDistribution:
+    """A Landing-v1 training distribution (``configs/scenarios/v1/<name>.yaml``).
+
+    ``distribution`` (the default) is the training distribution, ``degraded-train`` its
+    draws with the degraded world mixed in.
+    """
+    return build(ApproachDistribution, distribution_data(name, directory or V1_DIR),
+                 f"{name}.")
 
 
 def _w20(turbulence: str, gustiness: Any, wind: np.ndarray) -> np.ndarray:
@@ -247,8 +345,6 @@ def _from_scenarios(items: list[ApproachScenario], defaults: AutopilotConfig
     k = len(items)
     nan = np.full(k, np.nan)
     ap = np.array([s.approach is not None for s in items])
-    uav_fields = ("ahead_m", "altitude_m", "airspeed_mps", "flight_path_rad", "pitch_rad",
-                  "thrust_N", "lateral_m", "heading_rad")
 
     def passive(f: str) -> np.ndarray:
         return np.array([np.nan if s.uav is None else (np.nan if getattr(s.uav, f) == "beneath"
@@ -262,7 +358,7 @@ def _from_scenarios(items: list[ApproachScenario], defaults: AutopilotConfig
     return {
         "names": tuple(s.name for s in items),
         "beneath": np.array([s.uav is not None and s.uav.ahead_m == "beneath" for s in items]),
-        "uav": {f: passive(f) for f in uav_fields},
+        "uav": {f: passive(f) for f in UAV_FIELDS},
         "drag_coefficient_0": np.array([np.nan if s.uav is None or s.uav.drag_coefficient_0
                                         is None else s.uav.drag_coefficient_0 for s in items]),
         "induced_drag_factor": np.array([0.0 if s.uav is not None else np.nan for s in items]),
@@ -279,6 +375,11 @@ def _from_scenarios(items: list[ApproachScenario], defaults: AutopilotConfig
                                   for s in items]) for g in GAINS},
         "telemetry": {t: np.array([float(getattr(s.telemetry, t)) for s in items])
                       for t in TELEMETRY},
+        "plant": {f: np.array([getattr(s.plant, f) for s in items], dtype=float).T
+                  for f in PLANT},
+        "gust": {f: np.array([(0.0, 0.0) if s.gust is None else getattr(s.gust, f)
+                              for s in items], dtype=float).T for f in GUST},
+        "gust_on": np.array([s.gust is not None for s in items]),
         "_nan": nan,
     }
 
@@ -292,6 +393,22 @@ def _draw(dist: ApproachDistribution, rng: np.random.Generator, n: int, start: i
                            "flare_height_m", "touchdown_sink_mps", "wind_along_mps",
                            "wind_across_mps", "gustiness")}
     tel = {t: u(t) for t in TELEMETRY}
+    noise, delay = np.full(n, dist.sensor_noise), np.full(n, dist.delay_steps)
+    plant = {f: np.repeat(np.array(getattr(dist.plant, f), dtype=float)[:, None], n, axis=1)
+             for f in PLANT}
+    gust_on = np.full(n, dist.gust is not None)
+    gust = {f: np.zeros((2, n)) if dist.gust is None else np.repeat(
+        np.array(getattr(dist.gust, f), dtype=float)[:, None], n, axis=1) for f in GUST}
+    if dist.mixes:  # which degradations each draw has (no numbers drawn for the plain one)
+        on = rng.uniform(0.0, 1.0, (4, n)) < np.array(
+            [dist.link_odds, dist.sensor_odds, dist.plant_odds, dist.gust_odds])[:, None]
+        ideal = TelemetrySpec()
+        for t in TELEMETRY:
+            tel[t] = np.where(on[0], tel[t], float(getattr(ideal, t)))
+        noise, delay = noise & on[1], np.where(on[1], delay, 0)
+        for f in PLANT:
+            plant[f] = np.where(on[2], plant[f], 1.0)
+        gust_on &= on[3]
     wind = np.stack([d["wind_along_mps"], d["wind_across_mps"], np.zeros(n)])
     settings = {g: np.full(n, float(getattr(defaults, g))) for g in GAINS}
     settings["flare_height_m"] = d["flare_height_m"]
@@ -300,16 +417,14 @@ def _draw(dist: ApproachDistribution, rng: np.random.Generator, n: int, start: i
     return {
         "names": tuple(f"draw{start + i}" for i in range(n)),
         "beneath": np.zeros(n, dtype=bool),
-        "uav": {f: nan.copy() for f in ("ahead_m", "altitude_m", "airspeed_mps",
-                                        "flight_path_rad", "pitch_rad", "thrust_N",
-                                        "lateral_m", "heading_rad")},
+        "uav": {f: nan.copy() for f in UAV_FIELDS},
         "drag_coefficient_0": nan.copy(), "induced_drag_factor": nan.copy(),
         "wind_mps": wind, "w20_mps": _w20(dist.turbulence, d["gustiness"], wind),
-        "noise": np.full(n, dist.sensor_noise), "delay_steps": np.full(n, dist.delay_steps),
+        "noise": noise, "delay_steps": delay,
         "autopilot": np.ones(n, dtype=bool), "distance_m": d["distance_m"],
         "glide_rad": np.radians(d["glide_deg"]), "airspeed_mps": d["airspeed_mps"],
         "aim_x_m": d["aim_m"], "lateral_m": d["lateral_m"], "settings": settings,
-        "telemetry": tel, "_nan": nan,
+        "telemetry": tel, "plant": plant, "gust": gust, "gust_on": gust_on, "_nan": nan,
     }
 
 
@@ -442,59 +557,63 @@ def _passive_touchdown(model: PhysicsModel, d: dict[str, Any], idx: np.ndarray, 
     return np.where(pred.reached, pred.x_m, np.inf), pred.y_m, pred.time_s
 
 
-# ---- sets -----------------------------------------------------------------------------------
-def _cache_key(spec: str, params: LauncherParams, track: Track, seed: int, size: int,
-               dt_s: float, defaults: AutopilotConfig, dist: ApproachDistribution,
-               skids: bool) -> str:
-    blob = json.dumps({
-        "v": CACHE_VERSION, "world": "v1", "spec": spec, "seed": seed, "size": size, "dt": dt_s,
-        "skids": skids,
-        "params": params.as_dict(), "track": dataclasses.asdict(track),
-        "autopilot": dataclasses.asdict(defaults), "distribution": dataclasses.asdict(dist),
-        "code": [REACH_ACCEL_MPS2, THRUST_MARGIN_N, ELEVATOR_MARGIN_RAD],
-    }, sort_keys=True, default=str)
-    return hashlib.sha256(blob.encode()).hexdigest()[:24]
+# ---- the world ------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ApproachWorld:
+    """Landing-v1's world for :func:`envs.scenarios.resolve` (its ``World`` protocol).
 
+    ``dt_s``: the step of the calm-air screening flights; ``defaults``: the autopilot
+    settings that scenarios do not override (the task config's); ``skids``: the calm-air
+    touchdown is when the lowest skid pad reaches the platform plane (the platform
+    contact), else when P does; ``override``: the distribution random draws come from in
+    place of ``distribution.yaml`` (``evaluation.approach``'s airs).
+    """
 
-def _as_set(spec: str, data: dict[str, Any]) -> ApproachSet:
-    names = {f.name for f in dataclasses.fields(ApproachSet)}
-    return ApproachSet(spec=spec, **{k: v for k, v in data.items() if k in names})
+    params: LauncherParams
+    track: Track
+    dt_s: float
+    defaults: AutopilotConfig
+    skids: bool
+    override: ApproachDistribution | None = None
+    directory: Path = V1_DIR
+    cache_prefix: str = "approaches"
+    set_type: type = field(default=None)  # type: ignore[assignment]
+    screening: tuple[float, float, int, int] = (0.5, 0.05, 32, 20_000)
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "set_type", ApproachSet)
 
-@functools.lru_cache(maxsize=32)
-def _resolve_cached(spec: str, params: LauncherParams, track: Track, pool_seed: int,
-                    pool_size: int, dt_s: float, defaults: AutopilotConfig,
-                    dist: ApproachDistribution, skids: bool) -> ApproachSet:
-    if spec.startswith("random:") or spec == "default":
-        key = _cache_key(spec, params, track, pool_seed, pool_size, dt_s, defaults, dist, skids)
-        name = f"approaches-{key}.npz"
-        hit = cache_load(ApproachSet, name)
-        if hit is not None:
-            return hit
-        seed, n = random_spec(spec, pool_seed, pool_size)
+    def load(self, name: str) -> ApproachScenario:
+        return load_approach_scenario(name, self.directory)
 
-        def draw(rng: np.random.Generator, k: int, start: int) -> tuple[dict[str, Any], Any]:
-            return _finish(params, track, _draw(dist, rng, k, start, defaults), dt_s, False,
-                           skids)
+    def build(self, items: list[ApproachScenario]) -> tuple[dict[str, Any], np.ndarray]:
+        return _finish(self.params, self.track, _from_scenarios(items, self.defaults),
+                       self.dt_s, True, self.skids)
 
-        data = screen(spec, n, seed, draw, 0.5, 0.05, 32, 20_000)
-        if data is None:
-            raise ConfigError(f"scenario = {spec!r}: the distribution yields too few "
-                              "approaches the UAV can fly and the cart can reach")
-        sset = _as_set(spec, data)
-        cache_save(name, sset)
-        return sset
-    all_suites = suites(V1_DIR)
-    names = all_suites[spec] if spec in all_suites else [spec]
-    items = [load_approach_scenario(nm) for nm in names]
-    data, ok = _finish(params, track, _from_scenarios(items, defaults), dt_s, True, skids)
-    bad = [nm for nm, good in zip(names, ok, strict=True) if not good]
-    if bad:
-        raise ConfigError(f"scenarios {bad} do not come down on the usable track "
-                          f"[{track.begin_x + track.start_margin_m}, "
-                          f"{track.end_x - track.end_margin_m}] m (or the cart cannot reach "
-                          "them)")
-    return _as_set(spec, data)
+    def distribution(self, name: str) -> ApproachDistribution:
+        if name == DISTRIBUTION and self.override is not None:
+            return self.override
+        return load_approach_distribution(name, self.directory)
+
+    def draw(self, dist: ApproachDistribution, rng: np.random.Generator, k: int, start: int
+             ) -> tuple[dict[str, Any], np.ndarray]:
+        return _finish(self.params, self.track, _draw(dist, rng, k, start, self.defaults),
+                       self.dt_s, False, self.skids)
+
+    def cache_key(self, spec: str, request: Request) -> str:
+        blob = json.dumps({
+            "v": CACHE_VERSION, "world": "v1", "spec": spec, "seed": request.seed,
+            "size": request.n, "dt": self.dt_s, "skids": self.skids,
+            "params": self.params.as_dict(), "track": dataclasses.asdict(self.track),
+            "autopilot": dataclasses.asdict(self.defaults),
+            "distribution": dataclasses.asdict(self.distribution(request.distribution or "")),
+            "code": [REACH_ACCEL_MPS2, THRUST_MARGIN_N, ELEVATOR_MARGIN_RAD],
+        }, sort_keys=True, default=str)
+        return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+    def unusable(self, names: list[str]) -> str:
+        return f"scenarios {names} do not come down on the usable track " \
+            f"{self.track.usable_text()} (or the cart cannot reach them)"
 
 
 def resolve_approaches(spec: str, params: LauncherParams, track: Track, pool_seed: int = 0,
@@ -502,21 +621,19 @@ def resolve_approaches(spec: str, params: LauncherParams, track: Track, pool_see
                        defaults: AutopilotConfig | None = None,
                        distribution: ApproachDistribution | None = None,
                        contact: str = "platform") -> ApproachSet:
-    """The Landing-v1 scenario set for ``spec`` (a name, suite, ``random:SEED:N``, default).
+    """The Landing-v1 scenario set for ``spec`` (:func:`envs.scenarios.resolve`).
 
     ``dt_s``: the step of the calm-air flights (default :data:`SCREEN_DT_S`);
-    ``defaults``: the autopilot settings that
-    scenarios do not override (the task config's); ``distribution``: what random draws
-    come from (default ``configs/scenarios/v1/distribution.yaml``); ``contact``: the task's
-    contact model (``"platform"``: the calm-air touchdown is when the lowest skid pad
-    reaches the platform plane, ``"point"``: when P does).
+    ``defaults``: the autopilot settings that scenarios do not override (the task
+    config's); ``distribution``: what ``random``/``default`` draws come from (default
+    ``configs/scenarios/v1/distribution.yaml``); ``contact``: the task's contact model
+    (``"platform"``: the calm-air touchdown is when the lowest skid pad reaches the
+    platform plane, ``"point"``: when P does).
     """
-    check_spec(spec, V1_DIR)
-    dt = float(SCREEN_DT_S if dt_s is None else dt_s)
-    return _resolve_cached(spec, params, track, int(pool_seed), int(pool_size), dt,
-                           defaults or default_settings(),
-                           distribution or load_approach_distribution(), contact == "platform")
+    world = ApproachWorld(params, track, float(SCREEN_DT_S if dt_s is None else dt_s),
+                          defaults or default_settings(), contact == "platform", distribution,
+                          V1_DIR)
+    return resolve(spec, world, pool_seed, pool_size)
 
 
-__all__ = ["V1_DIR", "ApproachScenario", "ApproachSet", "named_scenarios",
-           "resolve_approaches"]
+__all__ = ["V1_DIR", "ApproachScenario", "ApproachSet", "ApproachWorld", "resolve_approaches"]

@@ -44,8 +44,19 @@ from envs.physics import LauncherSim, Phase, kernel, load_params, rest_state, ua
 from envs.physics import quantities as qty
 from envs.physics.kernel import CAPTURED, jit
 from envs.physics.prediction import UavFlight
-from envs.physics.state import CART_QUAT, CART_VX, CART_X, UAV, UAV_QUAT, UAV_VX, UAV_Z
-from envs.scenarios import ScenarioSet, Track, resolve
+from envs.physics.state import (
+    CART_QUAT,
+    CART_VX,
+    CART_X,
+    UAV,
+    UAV_QUAT,
+    UAV_VX,
+    UAV_X,
+    UAV_Z,
+)
+from envs.approaches import GUST, PLANT
+from envs.passive import ScenarioSet, resolve_passive
+from envs.scenarios import Track
 from envs.scene import scene_description
 from envs.task import RENDER_MODES, Task
 from envs.wind import DrydenBatch
@@ -134,6 +145,33 @@ class ObservationConfig:
 
 
 @dataclass(frozen=True)
+class KalmanConfig:
+    """Settings of the ``kalman`` baseline's estimator (``agents.landing_baselines.Kalman``).
+
+    The filter (``agents.estimation``) tracks the UAV's contact point per axis, along the
+    track and in height, as a constant-acceleration model driven by white jerk; what each
+    value means is said beside it in ``configs/tasks/landing-v1.yaml``.
+    """
+
+    jerk_psd_along_m2ps5: float = field_range(0.0, 1e6)
+    jerk_psd_height_m2ps5: float = field_range(0.0, 1e6)
+    accel_prior_mps2: float = field_range(0.0, 100.0)
+    #: measurement noise (1 sigma); "link": the episode's telemetry link's configured noise
+    position_noise_m: float | Literal["link"] = field_range(0.0, 10.0)
+    height_noise_m: float | Literal["link"] = field_range(0.0, 10.0)
+    velocity_noise_mps: float | Literal["link"] = field_range(0.0, 10.0)
+    noise_floor_m: float = field_range(1e-6, 1.0)
+    noise_floor_mps: float = field_range(1e-6, 1.0)
+    #: the estimate is predicted this far past now; "lag": the speed loop's time constant
+    lead_s: float | Literal["lag"] = field_range(0.0, 1.0)
+    horizon_ages: float = field_range(0.0, 20.0)
+    min_time_to_go_s: float = field_range(0.02, 2.0)
+    aim_m: float = field_range(-0.25, 0.25)
+    aim_speed_mps: float = field_range(-2.0, 2.0)
+    skid_touchdown: bool
+
+
+@dataclass(frozen=True)
 class PoolConfig:
     """The training distribution as a screened pool of draws."""
 
@@ -165,6 +203,8 @@ class LandingConfig:
     scenario_pool: PoolConfig
     #: Landing-v1: the autopilot's settings that scenarios do not override (v0: none)
     autopilot: AutopilotConfig | None
+    #: Landing-v1: the ``kalman`` baseline's estimator (v0: none)
+    kalman: KalmanConfig | None
 
 
 class LandingTask(Task):
@@ -173,7 +213,8 @@ class LandingTask(Task):
     STATE = (*Task.STATE, "scenario_idx", "integral", "steps", "delay", "noisy", "_obs_hist",
              "_hist_pos", "ret", "task_ret", "max_cart_pitch", "max_track", "energy",
              "prev_peak", "failure", "succeeded", "caught", "phi", "last_force", "slide0",
-             "slide", "max_tilt", "_uav0", "_dryden_init", "_wind")
+             "slide", "max_tilt", "_uav0", "_dryden_init", "_wind", "plant", "kp", "ki",
+             "gust", "_gusting")
     PARTS = (*Task.PARTS, "dryden", "noise", "autopilot", "telemetry")
     TRANSIENT = (*Task.TRANSIENT, "last_reward_terms")
 
@@ -213,8 +254,8 @@ class LandingTask(Task):
                                   f"{'Landing-v1' if version == 'v0' else 'Landing-v0'} set")
             self.scenarios: Any = scenario
         elif version == "v0":
-            self.scenarios = resolve(scenario, params, cfg.track, cfg.scenario_pool.seed,
-                                     cfg.scenario_pool.size)
+            self.scenarios = resolve_passive(scenario, params, cfg.track,
+                                             cfg.scenario_pool.seed, cfg.scenario_pool.size)
         else:
             from envs.approaches import resolve_approaches
 
@@ -256,6 +297,14 @@ class LandingTask(Task):
         self.max_tilt = np.zeros(n)
         self._uav0 = np.zeros((13, n))
         self._dryden_init = np.zeros((2, n))
+        # the degraded world (Landing-v1): each copy's plant factors (PLANT order, 1 =
+        # nominal), the speed loop's gains, and its discrete gust: start along the track,
+        # length, along-track and vertical amplitude, on (0/1)
+        self.plant = np.ones((len(PLANT), n))
+        self.kp = np.full(n, cfg.control.kp_Nspm)
+        self.ki = np.full(n, cfg.control.ki_Npm)
+        self.gust = np.zeros((5, n))
+        self._gusting = False
         self.obs_names = OBS_NAMES if version == "v0" else OBS_NAMES_V1
         self._obs_offset = OBS_OFFSET if version == "v0" else OBS_OFFSET_V1
         self._obs_scale = OBS_SCALE if version == "v0" else OBS_SCALE_V1
@@ -324,6 +373,8 @@ class LandingTask(Task):
             over["aero.induced_drag_factor"] = np.where(
                 np.isnan(sc.induced_drag_factor[pick]), self.params.aero.induced_drag_factor,
                 sc.induced_drag_factor[pick])
+            over.update(self._draw_plant(idx, pick, keys))
+            self._draw_gust(idx, pick, keys)
         sim.set_params(idx, over)
         sub = sim.model.take(idx)
         if cart_x is not None:
@@ -360,9 +411,13 @@ class LandingTask(Task):
         self.succeeded[idx] = False
         self.caught[idx] = False
         if self.recorder is not None:
-            self.recorder.start(idx, [{"scenario": sc.names[p], "seed": None if seeds is None
-                                       else seeds[j]} for j, p in enumerate(pick)],
-                                wind_f=self.scenarios.wind_mps[:, self.scenario_idx])
+            meta = [{"scenario": sc.names[p], "seed": None if seeds is None else seeds[j]}
+                    for j, p in enumerate(pick)]
+            if self.version == "v1" and (sc.mismatched or sc.gust_on.any()):
+                drawn = self.world_draws(idx)
+                for j, m in enumerate(meta):
+                    m["world"] = {key: float(v[j]) for key, v in drawn.items()}
+            self.recorder.start(idx, meta, wind_f=self.scenarios.wind_mps[:, self.scenario_idx])
         if self.telemetry is not None:
             self._reset_telemetry(idx, pick, keys)
         raw = self._raw_obs(idx)
@@ -370,6 +425,74 @@ class LandingTask(Task):
         obs = self._noisy(raw, idx)
         self._obs_hist[:, idx] = obs  # fill the delay line with the first observation
         return self._delayed(obs, idx)
+
+    def _draw_plant(self, idx: np.ndarray, pick: np.ndarray, keys: np.ndarray
+                    ) -> dict[str, np.ndarray]:
+        """The plant's factors of copies ``idx`` (``mismatch``), drawn from their streams.
+
+        Returns the physics parameters they change (none where the scenario set's plant is
+        nominal throughout); the speed loop's gains are the task's own (:attr:`kp`,
+        :attr:`ki`). What each factor scales: docs/envs.md, "The degraded world".
+        """
+        sc = self.scenarios
+        if not sc.mismatched:
+            return {}
+        u = rngs.uniform(rngs.derive(keys, 6), np.zeros(idx.size, dtype=np.uint64), len(PLANT))
+        f = {name: sc.plant[name][0, pick] + u[j] * (sc.plant[name][1, pick]
+                                                   - sc.plant[name][0, pick])
+             for j, name in enumerate(PLANT)}
+        self.plant[:, idx] = np.stack([f[name] for name in PLANT])
+        c = self.cfg.control
+        self.kp[idx] = c.kp_Nspm / f["speed_loop_lag"]
+        self.ki[idx] = c.ki_Npm / f["speed_loop_lag"]
+        p, s = self.params, f["levitation_stiffness"]
+        lev = p.levitation
+        decay = lev.decay_length_m / s
+        gap = p.motor.equilibrium_gap_m  # the Meissner force still carries the unloaded cart
+        return {
+            "uav.mass_kg": p.uav.mass_kg * f["uav_mass"],
+            "cart.mass_kg": p.cart.mass_kg * f["cart_mass"],
+            "motor.force_limit_N": p.motor.force_limit_N * f["motor_force"],
+            "cart.drag_area_m2": p.cart.drag_area_m2 * f["cart_drag"],
+            "levitation.decay_length_m": decay,
+            "levitation.meissner_force_N": lev.meissner_force_N * np.exp(
+                gap / decay - gap / lev.decay_length_m),
+            "motor.vertical_stiffness_Npm": p.motor.vertical_stiffness_Npm * s,
+            "levitation.vertical_stiffness_per_box_Npm": lev.vertical_stiffness_per_box_Npm * s,
+            "levitation.lateral_stiffness_per_box_Npm": lev.lateral_stiffness_per_box_Npm * s,
+            "levitation.roll_stiffness_Nmprad": lev.roll_stiffness_Nmprad * s,
+            "levitation.pitch_stiffness_Nmprad": lev.pitch_stiffness_Nmprad * s,
+        }
+
+    def _draw_gust(self, idx: np.ndarray, pick: np.ndarray, keys: np.ndarray) -> None:
+        """The discrete gust of copies ``idx`` (``gust-front``), drawn from their streams."""
+        sc = self.scenarios
+        self.gust[:, idx] = 0.0
+        on = sc.gust_on[pick]
+        if not on.any():
+            self._gusting = bool(self.gust[4].any())
+            return
+        u = rngs.uniform(rngs.derive(keys, 7), np.zeros(idx.size, dtype=np.uint64), 6)
+        g = {name: sc.gust[name][0, pick] + u[j] * (sc.gust[name][1, pick]
+                                                  - sc.gust[name][0, pick])
+             for j, name in enumerate(GUST)}
+        sign = np.where(u[4:6] < 0.5, -1.0, 1.0)
+        start = sc.touchdown_x_m[pick] - sc.ground_speed_mps[pick] * g["lead_s"]
+        self.gust[:, idx] = np.where(on, np.stack([start, g["length_m"], sign[0] * g["along_mps"],
+                                                   sign[1] * g["down_mps"], np.ones(idx.size)]),
+                                     0.0)
+        self._gusting = bool(self.gust[4].any())
+
+    def discrete_gust(self, x_m: np.ndarray, idx: Any = None) -> np.ndarray:
+        """The discrete gust's wind ``(3, k)`` at UAV positions ``x_m`` along the track.
+
+        ``V/2 (1 - cos(pi x / d))`` over the gust length ``d`` past its start, ``V`` beyond
+        (MIL-F-8785C); zero where a copy has none. ``idx``: the copies (default all).
+        """
+        g = self.gust if idx is None else self.gust[:, idx]
+        into = np.clip((x_m - g[0]) / np.maximum(g[1], 1e-9), 0.0, 1.0)
+        shape = g[4] * 0.5 * (1.0 - np.cos(np.pi * into))
+        return np.stack([g[2] * shape, np.zeros_like(shape), g[3] * shape])
 
     def _reset_autopilot(self, idx: np.ndarray, pick: np.ndarray, flying: np.ndarray,
                          thrust_N: np.ndarray) -> None:
@@ -413,7 +536,7 @@ class LandingTask(Task):
         lo, hi = c.speed_range_mps
         v_cmd = lo + 0.5 * (a + 1.0) * (hi - lo)
         err = v_cmd - self.sim.state[CART_VX]
-        force = c.kp_Nspm * err + c.ki_Npm * self.integral
+        force = self.kp * err + self.ki * self.integral
         # integrate unless saturated and pushing further into saturation (anti-windup)
         sat = np.abs(force) >= c.force_limit_N
         self.integral += np.where(sat & (np.sign(err) == np.sign(force)), 0.0, err * self.dt)
@@ -431,6 +554,8 @@ class LandingTask(Task):
         height = -y[UAV_Z]
         airspeed = qty.uav_speed_mps(y)  # ground speed: the gust filters' scale
         wind = self.scenarios.wind_mps[:, self.scenario_idx] + self.dryden.gust(height, airspeed)
+        if self._gusting:
+            wind = wind + self.discrete_gust(y[UAV_X])
         v_before = y[CART_VX].copy()
         sim.step(force, wind, substeps=self.substeps, controls=self.autopilot)
         self.dryden.step(self.dt, height, airspeed)
@@ -564,12 +689,37 @@ class LandingTask(Task):
 
         ``calm_touchdown_x_m``/``calm_touchdown_time_s``: where and when the UAV would come
         down on the platform plane of a resting cart in the scenario's steady wind without
-        gusts (the papers' prediction, used by the ``uncontrolled`` baseline); ``scenario``.
+        gusts (the papers' prediction, used by the ``uncontrolled`` baseline);
+        ``scenario_index``; the cart's sensors as specified (``sensor_noise``: the
+        observation carries ``observation.noise_std``; ``sensor_delay_steps``) and, in
+        Landing-v1, the telemetry link's configured noise (``telemetry_position_noise_m``,
+        ``telemetry_height_noise_m``, ``telemetry_velocity_noise_mps``): what a filter is
+        told of its sensors (the ``kalman`` baseline).
         """
         k = self.scenario_idx[idx]
-        return {"calm_touchdown_x_m": self.scenarios.touchdown_x_m[k].copy(),
-                "calm_touchdown_time_s": self.scenarios.touchdown_time_s[k].copy(),
-                "scenario_index": k.copy()}
+        out = {"calm_touchdown_x_m": self.scenarios.touchdown_x_m[k].copy(),
+               "calm_touchdown_time_s": self.scenarios.touchdown_time_s[k].copy(),
+               "scenario_index": k.copy(),
+               "sensor_noise": self.noisy[idx].copy(),
+               "sensor_delay_steps": self.delay[idx].copy()}
+        if self.telemetry is not None:
+            for name in ("position_noise_m", "height_noise_m", "velocity_noise_mps"):
+                out[f"telemetry_{name}"] = self.scenarios.telemetry[name][k].copy()
+            out.update(self.world_draws(idx))
+        return out
+
+    def world_draws(self, idx: Any) -> dict[str, np.ndarray]:
+        """What copies ``idx`` drew of the degraded world at their reset (Landing-v1).
+
+        ``plant_<factor>`` (:data:`~envs.approaches.PLANT`, 1 = nominal) and the discrete
+        gust (``gust_start_x_m``, ``gust_length_m``, ``gust_along_mps``, ``gust_down_mps``:
+        signed amplitudes, zero without a gust). In the reset ``info`` and in every
+        recorded episode's metadata; the baselines do not read them.
+        """
+        out = {f"plant_{name}": self.plant[j, idx].copy() for j, name in enumerate(PLANT)}
+        for j, name in enumerate(("start_x_m", "length_m", "along_mps", "down_mps")):
+            out[f"gust_{name}"] = self.gust[j, idx] * self.gust[4, idx]
+        return out
 
     def replay_touchdown(self, idx: np.ndarray, t_max_s: float | None = None
                          ) -> dict[str, np.ndarray]:
@@ -617,7 +767,10 @@ class LandingTask(Task):
         limit = self.cfg.time_limit_s if t_max_s is None else t_max_s
         for _ in range(int(round(limit / self.dt))):
             height, speed = -y[2], np.sqrt(y[7] ** 2 + y[8] ** 2 + y[9] ** 2)
-            hit = flight.fly(steady + dry.gust(height, speed), self.substeps)
+            wind = steady + dry.gust(height, speed)
+            if self._gusting:
+                wind = wind + self.discrete_gust(y[0], idx)
+            hit = flight.fly(wind, self.substeps)
             if hit.size:
                 at = flight.crossing(hit)
                 for key, name in (("time_s", "time_s"), ("x_m", "x_m"), ("com_y_m", "y_m"),

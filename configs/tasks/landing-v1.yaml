@@ -8,6 +8,22 @@ physics: gabriel-flight       # gabriel with the UAV's induced drag (configs/phy
 time_limit_s: 30.0            # approaches last up to about 20 s (a slow UAV into a headwind)
 contact: platform             # the skid pads on the compliant platform, friction, latch (docs/model.md)
 
+kalman:                       # the kalman baseline's estimator (agents.landing_baselines.Kalman, docs/agents.md)
+  jerk_psd_along_m2ps5: 1.0   # process noise: white jerk of the UAV's contact point along the track, its spectral density [m^2/s^5]
+  jerk_psd_height_m2ps5: 1.0  # ... and in height [m^2/s^5]
+  accel_prior_mps2: 2.0       # 1 sigma of the UAV's acceleration before the samples show it [m/s^2]
+  position_noise_m: link      # measurement noise, 1 sigma [m]: "link" = the episode's telemetry noise, plus the cart's sensor noise where the scenario turns it on; or a number
+  height_noise_m: link        # ... of the height [m]
+  velocity_noise_mps: link    # ... of the velocity, per axis [m/s]
+  noise_floor_m: 0.005        # the least measurement noise the filter assumes (an ideal link is not exact to it) [m]
+  noise_floor_mps: 0.01       # ... for the velocity [m/s]
+  lead_s: lag                 # predicted past the sample's age by this [s]: "lag" = the speed loop's time constant, cart mass / kp
+  horizon_ages: 2.5           # the guidance's time to go is at least this many ages of the data (age + sensor delay) ...
+  min_time_to_go_s: 0.12      # ... and at least this [s] (intercept's floor): the law's gains stop growing there
+  aim_m: 0.0                  # where P should come down, along the track from the platform's centre [m]
+  aim_speed_mps: 0.0          # the UAV's speed over the cart's it should come down with, along the track [m/s]
+  skid_touchdown: true        # time to go until the lowest skid pad touches (from the sampled pitch), not P
+
 autopilot:                    # envs.autopilot.AutopilotConfig; scenarios override per approach
   flare_height_m: 1.5         # where the exponential flare begins (height of P above the platform)
   touchdown_sink_mps: 0.3     # its target sink rate at touchdown (ArduPilot TECS_LAND_SINK 0.25)

@@ -10,6 +10,7 @@ box_contact_ends: before_capture  # a box touching the rails ends the episode be
 contact: point                # the catch: the papers' capture spring-damper at P (v1: the platform contact)
 upright_limit_rad: 0.5        # with the platform contact, success needs the UAV's tilt on the platform below this (a nose-high touchdown reaches 0.33)
 autopilot: null               # Landing-v1: the UAV's autopilot settings (landing-v1.yaml); v0's UAV flies fixed controls
+kalman: null                  # Landing-v1: the kalman baseline's estimator (landing-v1.yaml)
 
 track:
   length_m: 250.0

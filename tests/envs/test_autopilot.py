@@ -304,7 +304,7 @@ def test_bad_autopilot_and_scenario_input_names_the_field(tmp_path, monkeypatch)
         "name: sink\napproach: {distance_m: 90.0, glide_deg: 4.0, airspeed_mps: 17.0, "
         "aim_m: 40.0}\nautopilot: {touchdown_sink_mps: 0.0}\n")
     monkeypatch.setattr(ap, "V1_DIR", folder)
-    ap._resolve_cached.cache_clear()
+    sc._resolve_cached.cache_clear()
     with pytest.raises(ConfigError, match=r"flare_height_m = 3\.0 is not allowed: must be "
                                           r"below the start height"):
         resolve_approaches("high", FLIGHT, TRACK)
@@ -314,7 +314,7 @@ def test_bad_autopilot_and_scenario_input_names_the_field(tmp_path, monkeypatch)
                                           "allowed"):
         resolve_approaches("sink", FLIGHT, TRACK)
     assert sc.named_scenarios(folder) == ["high", "late", "sink"]
-    ap._resolve_cached.cache_clear()
+    sc._resolve_cached.cache_clear()
 
 
 def test_task_settings_have_one_source_the_task_files():

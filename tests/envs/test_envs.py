@@ -24,7 +24,7 @@ from envs.landing import (
     decode,
     speed_action,
 )
-from envs.scenarios import Scenario
+from envs.passive import Scenario
 from envs.takeoff import TakeoffEnv, TakeoffVecEnv
 
 SMALL = {"scenario_pool": {"size": 48}}  # a small pool of the training distribution
@@ -427,7 +427,8 @@ def test_loading_takeoff_does_not_load_the_landing_world():
     from pathlib import Path
 
     code = ("import sys, envs.takeoff; print(sorted(m for m in ('envs.landing', "
-            "'envs.scenarios', 'envs.wind', 'envs.autopilot', 'envs.approaches') "
+            "'envs.scenarios', 'envs.passive', 'envs.wind', 'envs.autopilot', "
+            "'envs.approaches') "
             "if m in sys.modules))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        cwd=Path(__file__).resolve().parents[2], timeout=120)
