@@ -180,6 +180,10 @@ def make_policy(spec: str, task: Any, env_id: str) -> Any:
         return ResidualPolicy(make_base(res["base"], task, env_id), learned,
                               float(res["scale"]), name=spec,
                               envelope=bool(res.get("envelope", False)))
+    if spec == "hindsight":
+        raise PolicyError("policy 'hindsight' is not allowed here: it searches each episode "
+                          "anew (agents.hindsight.run_hindsight), a policy of "
+                          "evaluation.evaluate on Landing-v1, not one that acts step by step")
     hint = difflib.get_close_matches(spec, list(allowed), n=1)
     extra = f" Did you mean {hint[0]!r}?" if hint else ""
     raise PolicyError(f"policy {spec!r} is not allowed for {env_id}: choose a baseline "

@@ -14,7 +14,8 @@ alone). The correction then cannot drive the cart off the track or keep it from 
 two ways a learned correction lost return without a gain elsewhere (docs/agents.md).
 
 The baseline keeps its own per-copy memory (filters, clock); it sees exactly the observations
-the learner sees and is told when copies start a new episode. A learned action of zero gives
+the learner sees and is told when copies start a new episode, with their reset ``info``
+(``kalman`` learns its sensors' noise from it). A learned action of zero gives
 the baseline back unchanged, and SB3 initialises its action head near zero, so training
 starts from the baseline's performance.
 
@@ -66,9 +67,14 @@ def _sb3_wrapper() -> type:
 
         def reset(self) -> Any:
             obs = self.venv.reset()
-            self.base_action, _ = self.base.predict(
-                obs, episode_start=np.ones(self.num_envs, dtype=bool))
+            self._restart(np.arange(self.num_envs))
+            self.base_action, _ = self.base.predict(obs)
             return obs
+
+        def _restart(self, idx: np.ndarray) -> None:
+            """The base forgets copies ``idx`` and learns their new episodes' reset info."""
+            task = getattr(self.venv, "task", None)
+            self.base.reset(idx, None if task is None else task.reset_info(idx))
 
         def step_async(self, actions: np.ndarray) -> None:
             self.venv.step_async(combine(self.base_action, actions, self.scale,
@@ -76,7 +82,9 @@ def _sb3_wrapper() -> type:
 
         def step_wait(self) -> Any:
             obs, rew, done, infos = self.venv.step_wait()
-            self.base_action, _ = self.base.predict(obs, episode_start=done)
+            if np.any(done):
+                self._restart(np.flatnonzero(done))
+            self.base_action, _ = self.base.predict(obs)
             return obs, rew, done, infos
 
         def state_dict(self) -> dict[str, np.ndarray]:

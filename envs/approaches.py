@@ -66,11 +66,11 @@ from envs.autopilot import (
     for_model,
 )
 from envs.config import CONFIGS, ConfigError, build, field_range
+from envs.passive import SCREEN_DT_S as PASSIVE_SCREEN_DT_S
+from envs.passive import UAV_FIELDS
 from envs.physics import LauncherParams, PhysicsModel, uav_flight_state
 from envs.physics.prediction import platform_altitude_m, predict_touchdown
 from envs.physics.trim import trim_glide
-from envs.passive import SCREEN_DT_S as PASSIVE_SCREEN_DT_S
-from envs.passive import UAV_FIELDS
 from envs.scenarios import (
     DISTRIBUTION,
     W20_MPS,

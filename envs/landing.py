@@ -28,6 +28,7 @@ from gymnasium import spaces
 
 from envs import registry
 from envs import rng as rngs
+from envs.approaches import GUST, PLANT
 from envs.autopilot import Autopilot, AutopilotConfig
 from envs.config import (
     ConfigError,
@@ -40,6 +41,7 @@ from envs.config import (
     reset_option,
 )
 from envs.faces import BatchVectorEnv, SingleEnv, check_actions
+from envs.passive import ScenarioSet, resolve_passive
 from envs.physics import LauncherSim, Phase, kernel, load_params, rest_state, uav_flight_state
 from envs.physics import quantities as qty
 from envs.physics.kernel import CAPTURED, jit
@@ -54,8 +56,6 @@ from envs.physics.state import (
     UAV_X,
     UAV_Z,
 )
-from envs.approaches import GUST, PLANT
-from envs.passive import ScenarioSet, resolve_passive
 from envs.scenarios import Track
 from envs.scene import scene_description
 from envs.task import RENDER_MODES, Task

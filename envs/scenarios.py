@@ -229,6 +229,11 @@ def parse_spec(spec: Any, directory: Path, pool_seed: int, pool_size: int) -> Re
     raise _unknown(spec, directory=directory)
 
 
+def is_draws(spec: str) -> bool:
+    """Whether ``spec`` names draws of a distribution (``random:SEED:N``, ``NAME:SEED:N``)."""
+    return ":" in spec
+
+
 def check_spec(spec: Any, directory: Path = SCENARIO_DIR) -> None:
     """Raise :class:`ConfigError` unless ``spec`` names a scenario set of ``directory``."""
     parse_spec(spec, directory, 0, 1)

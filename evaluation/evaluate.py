@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.hindsight import run_hindsight
 from agents.rollout import (
     ENV_IDS,
     LANDING_METRICS,
@@ -38,6 +39,7 @@ from agents.rollout import (
     run_takeoff,
     slug,
 )
+from envs.scenarios import is_draws
 from evaluation.io import atomic_write, write_csv, write_json
 
 #: the upright limit of the catch's rates (Landing-v1's ``upright_limit_rad``)
@@ -95,9 +97,11 @@ def compare(summary: dict[str, Any], env: str) -> dict[str, Any]:
     """How every policy stands against the baselines, per suite and named scenario.
 
     Landing: the p95 ``peak_reaction_force_N`` over each baseline's (``vs_uncontrolled``,
-    ``vs_intercept``, ``vs_oracle``: ratios), and the gap closed towards the oracle,
-    ``(intercept - policy) / (intercept - oracle)`` (1: at the oracle; 0.5: half the gap;
-    ``None`` where the intercept is within ``GAP_TOLERANCE`` of the oracle: no gap to close).
+    ``vs_intercept``, ``vs_kalman``, ``vs_oracle``, ``vs_hindsight``: ratios), the gap closed
+    towards the oracle, ``(intercept - policy) / (intercept - oracle)`` (1: at the oracle;
+    0.5: half the gap; ``None`` where the intercept is within ``GAP_TOLERANCE`` of the
+    oracle: no gap to close), and for ``kalman`` the headroom ``headroom_p95_N``, its p95
+    force less hindsight's.
     Take-off: the mean return relative to the optimiser's, ``(policy - optimizer) /
     |optimizer|`` (the objective gap; negative: worse), and the decision cost ratio.
     Only baselines that were evaluated appear.
@@ -112,7 +116,7 @@ def compare(summary: dict[str, Any], env: str) -> dict[str, Any]:
             row: dict[str, float | None] = {}
             if env.startswith("landing"):
                 f = _p95(e, "peak_reaction_force_N")
-                for base in ("uncontrolled", "intercept", "oracle"):
+                for base in ("uncontrolled", "intercept", "kalman", "oracle", "hindsight"):
                     if base in pol and base != name:
                         row[f"force_p95_vs_{base}"] = f / _p95(pol[base], "peak_reaction_force_N")
                 if "intercept" in pol and "oracle" in pol and name not in ("intercept", "oracle"):
@@ -120,6 +124,8 @@ def compare(summary: dict[str, Any], env: str) -> dict[str, Any]:
                     fo = _p95(pol["oracle"], "peak_reaction_force_N")
                     row["force_p95_gap_closed"] = (fi - f) / (fi - fo) \
                         if abs(fi - fo) > GAP_TOLERANCE * abs(fo) else None
+                if name == "kalman" and "hindsight" in pol:  # what cart-only control has left
+                    row["headroom_p95_N"] = f - _p95(pol["hindsight"], "peak_reaction_force_N")
             elif "optimizer" in pol and name != "optimizer":
                 r, ro = e["return"]["mean"], pol["optimizer"]["return"]["mean"]
                 if r is not None and ro:
@@ -129,6 +135,44 @@ def compare(summary: dict[str, Any], env: str) -> dict[str, Any]:
             res[name] = {k: (None if v is None or v != v else float(v)) for k, v in row.items()}
         out[group] = res
     return out
+
+
+#: the gap table's columns (docs/agents.md, "The gap table"), in this order where evaluated
+GAP_POLICIES = ("uncontrolled", "intercept", "kalman", "oracle", "hindsight")
+
+
+def gap_table(summary: dict[str, Any]) -> list[str]:
+    """Markdown of the gap table: per suite and named scenario, for every evaluated policy of
+    :data:`GAP_POLICIES`, capture and success rate, p95 peak platform force and p95
+    along-track touchdown speed, and the headroom ``kalman - hindsight`` (p95 force).
+    """
+    groups = {**summary["suites"], **summary.get("scenarios", {})}
+    names = [p for p in GAP_POLICIES if any(p in g["policies"] for g in groups.values())]
+    if len(names) < 2:
+        return []
+    lines = ["## The gap table", "", "capture / success [%], p95 peak force [N], p95 "
+             "along-track touchdown speed [m/s]; headroom: kalman - hindsight, p95 force [N]",
+             "", "| suite or scenario | " + " | ".join(names) + " | headroom |",
+             "|---" * (len(names) + 2) + "|"]
+
+    def cell(e: dict[str, Any] | None) -> str:
+        if e is None:
+            return ""
+        f, v = e["peak_reaction_force_N"]["p95"], e["touchdown_rel_speed_along_mps"]["p95"]
+        return (f"{100 * e.get('capture_rate', 0.0):.1f} / {100 * e['success_rate']:.1f}, "
+                f"{'-' if f is None else f'{f:.1f}'}, {'-' if v is None else f'{v:.2f}'}")
+
+    for group, entry in groups.items():
+        pol = entry["policies"]
+        room = ""
+        if "kalman" in pol and "hindsight" in pol:
+            gap = _p95(pol["kalman"], "peak_reaction_force_N") - _p95(
+                pol["hindsight"], "peak_reaction_force_N")
+            room = f"{gap:.1f}"
+        lines.append(f"| {group} | " + " | ".join(cell(pol.get(p)) for p in names) +
+                     f" | {room} |")
+    lines.append("")
+    return lines
 
 
 def report(summary: dict[str, Any], suites: list[str], metrics: tuple[str, ...]) -> str:
@@ -165,6 +209,7 @@ def report(summary: dict[str, Any], suites: list[str], metrics: tuple[str, ...])
                     cells.append("" if e[m]["p95"] is None else f"{e[m]['p95']:.4g}")
                 lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
+    lines += gap_table(summary)
     comp = summary.get("comparison", {})
     keys = list(dict.fromkeys(k for res in comp.values() for row in res.values() for k in row))
     if keys:
@@ -222,11 +267,16 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     try:
         for suite in suites:
-            eps = 1 if suite.startswith("random:") else (args.episodes_per_scenario or 10)
+            eps = 1 if is_draws(suite) else (args.episodes_per_scenario or 10)
             for p in policies:
                 t1 = time.perf_counter()
                 rec = args.out / "traj" / slug(p) if args.record else None
-                if landing:
+                if landing and p == "hindsight":
+                    r, h, found = run_hindsight(suite, eps, args.seed, history=True,
+                                                record=rec, version=ENV_IDS[args.env][-2:])
+                    histories[(p, suite)] = (r, h)
+                    write_json(args.out / f"hindsight_{slug(suite)}.json", found)
+                elif landing:
                     r, h = run_landing(p, suite, eps, args.seed, history=True, record=rec,
                                        version=ENV_IDS[args.env][-2:])
                     histories[(p, suite)] = (r, h)
@@ -241,7 +291,7 @@ def main(argv: list[str] | None = None) -> int:
     summary = summarise(rows, metrics)
     summary["suites"] = {s: summarise([r for r in rows if r["suite"] == s], metrics)
                          for s in suites}
-    named = [r for r in rows if not r["suite"].startswith("random:")]
+    named = [r for r in rows if not is_draws(r["suite"])]
     summary["scenarios"] = {k: summarise([r for r in named if r["scenario"] == k], metrics)
                             for k in dict.fromkeys(r["scenario"] for r in named)}
     summary["comparison"] = compare(summary, args.env)

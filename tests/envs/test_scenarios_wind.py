@@ -10,10 +10,10 @@ import pytest
 
 from envs import rng as R
 from envs.config import ConfigError, task_defaults
-from envs.physics import load_params, uav_flight_state
-from envs.physics.prediction import predict_touchdown
 from envs.passive import load_distribution, load_scenario
 from envs.passive import resolve_passive as resolve
+from envs.physics import load_params, uav_flight_state
+from envs.physics.prediction import predict_touchdown
 from envs.scenarios import Track, named_scenarios, suites
 from envs.wind import DrydenBatch, dryden_parameters
 

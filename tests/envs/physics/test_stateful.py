@@ -19,6 +19,8 @@ SHORT = {"time_limit_s": 1.5, "scenario_pool": {"size": 8}}  # episodes end and 
 TASKS = {
     "landing-v0": lambda: LandingTask(6, "default", config=SHORT),
     "landing-v1": lambda: LandingTask(6, "default", config=SHORT, version="v1"),
+    # the degraded world: per-copy plant and gust draws, sensor delay, poor links
+    "landing-v1-degraded": lambda: LandingTask(6, "degraded-train", config=SHORT, version="v1"),
     "takeoff": lambda: TakeoffTask(3),
 }
 
