@@ -269,8 +269,9 @@ def _search(suite: str, episodes: int, seed: int, config: Any, version: str, bas
     """CMA-ES over the episodes ``chunk`` around ``base_name``, generation by generation.
 
     Returns each generation's scores and knot values of each episode's best candidate of
-    that generation. ``start_best``: the episodes' scores before the search (the bases'); the search stops
-    after ``min_generations`` once a round improves no episode's best by ``tol``.
+    that generation. ``start_best``: the episodes' scores before the search (the bases');
+    the search stops after ``min_generations`` once a round improves no episode's best by
+    ``tol``.
     """
     import cma
 

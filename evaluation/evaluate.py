@@ -142,9 +142,11 @@ GAP_POLICIES = ("uncontrolled", "intercept", "kalman", "oracle", "hindsight")
 
 
 def gap_table(summary: dict[str, Any]) -> list[str]:
-    """Markdown of the gap table: per suite and named scenario, for every evaluated policy of
-    :data:`GAP_POLICIES`, capture and success rate, p95 peak platform force and p95
-    along-track touchdown speed, and the headroom ``kalman - hindsight`` (p95 force).
+    """Markdown of the gap table (docs/agents.md, "The gap table").
+
+    Per suite and named scenario, for every evaluated policy of :data:`GAP_POLICIES`:
+    capture and success rate, p95 peak platform force and p95 along-track touchdown speed;
+    and the headroom ``kalman - hindsight`` (p95 force).
     """
     groups = {**summary["suites"], **summary.get("scenarios", {})}
     names = [p for p in GAP_POLICIES if any(p in g["policies"] for g in groups.values())]
