@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from agents.policies import PolicyError, make_policy
-from agents.rollout import run_landing
+from agents.rollout import run_landing, slug
 from envs.recording import load_trajectory
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -226,3 +226,38 @@ def test_evaluation_holds_the_copies_whose_episode_ended():
                                               err_msg=f"{key} {rows[j]['scenario']}")
             checked += 1
     assert checked >= 3
+
+
+@pytest.mark.slow
+def test_evaluate_cli_gap_table_with_kalman_and_hindsight(tmp_path):
+    out = tmp_path / "gap"
+    r = subprocess.run([sys.executable, "-m", "evaluation.evaluate", "--env", "landing",
+                        "--policies", "intercept,kalman,hindsight", "--suite",
+                        "gust-front,degraded-train:5:2", "--episodes-per-scenario", "2",
+                        "--out", str(out), "--record"],
+                       capture_output=True, text=True, cwd=ROOT, timeout=900)
+    assert r.returncode == 0, r.stderr[-2000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary["suites"]) == {"gust-front", "degraded-train:5:2"}
+    assert summary["suites"]["degraded-train:5:2"]["policies"]["kalman"]["episodes"] == 2
+    comp = summary["comparison"]["gust-front"]
+    pol = summary["suites"]["gust-front"]["policies"]
+    assert comp["kalman"]["headroom_p95_N"] == pytest.approx(
+        pol["kalman"]["peak_reaction_force_N"]["p95"]
+        - pol["hindsight"]["peak_reaction_force_N"]["p95"])
+    assert comp["kalman"]["headroom_p95_N"] >= 0.0
+    found = json.loads((out / "hindsight_gust-front.json").read_text())
+    assert found["episodes"] == 2 and len(found["best_by_generation"][0]) == 2
+    assert all(s <= min(a, b) for s, a, b in zip(found["score"], found["score_oracle"],
+                                                 found["score_kalman"], strict=True))
+    report = (out / "report.md").read_text()
+    assert "## The gap table" in report and "| gust-front |" in report
+    rows = [row for row in csv.DictReader(open(out / "episodes.csv", newline=""))
+            if row["policy"] == "hindsight"]
+    assert len(rows) == 4
+    for row in rows:
+        traj = load_trajectory(out / "traj" / "hindsight" /
+                               f"{slug(row['scenario'])}_{row['seed']}.traj.npz")
+        assert traj.meta["policy"] == "hindsight"
+        assert traj.meta["events"]["peak_reaction_force_N"] == pytest.approx(
+            float(row["peak_reaction_force_N"]), rel=1e-12)
