@@ -355,9 +355,11 @@ class Kalman(Intercept):
     nominal mass and the loop's gain). For the guidance both are predicted to now plus
     ``lead_s``: the along-track offset, the relative speed and the UAV's acceleration
     enter intercept's zero-effort-miss/velocity law, and the time to go comes from the
-    predicted height, climb rate and vertical acceleration (until the lowest skid pad
-    touches, with ``skid_touchdown``), never shorter than ``horizon_ages`` times the
-    data's age nor than ``min_time_to_go_s``.
+    height filter at its last sample (straight-line, or quadratic where the UAV accelerates
+    downwards) less the time since and less ``margin_s`` (the law converges that long
+    before the touchdown and then holds the UAV's speed), never shorter than
+    ``horizon_ages`` times the data's age nor than ``min_time_to_go_s``; the law aims P at
+    ``aim_m`` from the platform centre with the UAV ``aim_speed_mps`` faster than the cart.
 
     Settings: ``kalman`` in the task config (process noise as white-jerk spectral
     densities, measurement noise: "link", the episode's configured telemetry noise plus the
@@ -404,7 +406,6 @@ class Kalman(Intercept):
         self.cart_now = np.zeros((2, n))  # the cart's position and speed now
         self.commands = np.zeros((self.MAX_DELAY, n))  # speed commands sent, newest first
         self.age_prev = np.full(n, np.inf)
-        self.skid_dx = load_uav_skids(config)  # the skid pads' body x relative to P [m]
         self._set_noise(np.arange(n))
 
     def reset(self, idx: Any, info: dict[str, np.ndarray] | None = None) -> None:
@@ -511,25 +512,9 @@ class Kalman(Intercept):
         # the time to go from the height filter at its last sample (straight-line, or the
         # quadratic where the UAV accelerates downwards), less the time since: carrying the
         # flare's deceleration forward over a long age would predict the sink away
-        h = self.fz.s[0]
-        if self.kc.skid_touchdown:  # the lowest skid pad, at the sampled pitch
-            s = np.sin(o["uav_pitch_rad"])
-            h = h + np.min(self.skid_dx[:, None] * s[None, :], axis=0)
-        t_go = self.time_to_touchdown(np.maximum(h, 0.0), self.fz.s[1], self.fz.s[2]) - (
-            t_pred - self.fz.t)
+        t_go = self.time_to_touchdown(np.maximum(self.fz.s[0], 0.0), self.fz.s[1],
+                                      self.fz.s[2]) - (t_pred - self.fz.t) - self.kc.margin_s
         return e, de, sx[2], np.maximum(t_go, self.kc.horizon_ages * (age + delay_s))
-
-
-def load_uav_skids(config: LandingConfig) -> np.ndarray:
-    """The skid pads' positions along the UAV's body axis relative to P [m]."""
-    import warnings
-
-    from envs.physics import load_params
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        uav = load_params(config.physics).uav
-    return np.asarray(uav.skid_points_m, dtype=float)[:, 0] - float(uav.contact_point_m[0])
 
 
 class Oracle(Intercept):

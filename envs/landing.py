@@ -166,9 +166,9 @@ class KalmanConfig:
     lead_s: float | Literal["lag"] = field_range(0.0, 1.0)
     horizon_ages: float = field_range(0.0, 20.0)
     min_time_to_go_s: float = field_range(0.02, 2.0)
+    margin_s: float = field_range(0.0, 2.0)
     aim_m: float = field_range(-0.25, 0.25)
     aim_speed_mps: float = field_range(-2.0, 2.0)
-    skid_touchdown: bool
 
 
 @dataclass(frozen=True)
