@@ -49,8 +49,6 @@ scenario that fails these checks is an error.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -79,6 +77,7 @@ from envs.scenarios import (
     Track,
     UAVStart,
     check_range,
+    digest,
     distribution_data,
     resolve,
     scenario_data,
@@ -601,19 +600,16 @@ class ApproachWorld:
                        self.dt_s, False, self.skids)
 
     def cache_key(self, spec: str, request: Request) -> str:
-        blob = json.dumps({
-            "v": CACHE_VERSION, "world": "v1", "spec": spec, "seed": request.seed,
-            "size": request.n, "dt": self.dt_s, "skids": self.skids,
-            "params": self.params.as_dict(), "track": dataclasses.asdict(self.track),
-            "autopilot": dataclasses.asdict(self.defaults),
-            "distribution": dataclasses.asdict(self.distribution(request.distribution or "")),
-            "code": [REACH_ACCEL_MPS2, THRUST_MARGIN_N, ELEVATOR_MARGIN_RAD],
-        }, sort_keys=True, default=str)
-        return hashlib.sha256(blob.encode()).hexdigest()[:24]
+        return digest(v=CACHE_VERSION, world="v1", spec=spec, seed=request.seed,
+                      size=request.n, dt=self.dt_s, skids=self.skids,
+                      params=self.params.as_dict(), track=dataclasses.asdict(self.track),
+                      autopilot=dataclasses.asdict(self.defaults),
+                      distribution=dataclasses.asdict(self.distribution(
+                          request.distribution or "")),
+                      code=[REACH_ACCEL_MPS2, THRUST_MARGIN_N, ELEVATOR_MARGIN_RAD])
 
     def unusable(self, names: list[str]) -> str:
-        return f"scenarios {names} do not come down on the usable track " \
-            f"{self.track.usable_text()} (or the cart cannot reach them)"
+        return f"{self.track.unusable(names)} (or the cart cannot reach them)"
 
 
 def resolve_approaches(spec: str, params: LauncherParams, track: Track, pool_seed: int = 0,

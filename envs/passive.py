@@ -17,8 +17,6 @@ with the physics model (:mod:`envs.physics.prediction`, 20 ms step).
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -36,6 +34,7 @@ from envs.scenarios import (
     Track,
     UAVStart,
     check_range,
+    digest,
     resolve,
     scenario_data,
 )
@@ -211,17 +210,14 @@ class PassiveWorld:
         return _finish(self.params, self.track, _draw(dist, rng, k, start))
 
     def cache_key(self, spec: str, request: Request) -> str:
-        blob = json.dumps({
-            "v": CACHE_VERSION, "spec": spec, "seed": request.seed, "size": request.n,
-            "dt": SCREEN_DT_S, "params": self.params.as_dict(),
-            "track": dataclasses.asdict(self.track),
-            "distribution": (self.directory / "distribution.yaml").read_text(encoding="utf-8"),
-        }, sort_keys=True, default=str)
-        return hashlib.sha256(blob.encode()).hexdigest()[:24]
+        return digest(v=CACHE_VERSION, spec=spec, seed=request.seed, size=request.n,
+                      dt=SCREEN_DT_S, params=self.params.as_dict(),
+                      track=dataclasses.asdict(self.track),
+                      distribution=(self.directory / "distribution.yaml").read_text(
+                          encoding="utf-8"))
 
     def unusable(self, names: list[str]) -> str:
-        return f"scenarios {names} do not come down on the usable track " \
-            f"{self.track.usable_text()}"
+        return self.track.unusable(names)
 
 
 def resolve_passive(spec: str, params: LauncherParams, track: Track, pool_seed: int = 0,

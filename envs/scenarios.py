@@ -38,6 +38,8 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import functools
+import hashlib
+import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -117,9 +119,10 @@ class Track:
             ok &= np.abs(y) <= self.lateral_limit_m
         return ok
 
-    def usable_text(self) -> str:
-        """The usable track as the errors show it."""
-        return f"[{self.begin_x + self.start_margin_m}, {self.end_x - self.end_margin_m}] m"
+    def unusable(self, names: list[str]) -> str:
+        """The error for named scenarios whose touchdown misses the usable track."""
+        return (f"scenarios {names} do not come down on the usable track "
+                f"[{self.begin_x + self.start_margin_m}, {self.end_x - self.end_margin_m}] m")
 
 
 def check_range(where: str, lo: float, hi: float) -> None:
@@ -376,6 +379,12 @@ def concat_draws(parts: list[dict[str, Any]]) -> dict[str, Any]:
         else:
             out[k] = np.concatenate([np.asarray(p[k]) for p in parts], axis=-1)
     return out
+
+
+def digest(**parts: Any) -> str:
+    """A short key of everything a cached set depends on (its parts as sorted JSON)."""
+    blob = json.dumps(parts, sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()[:24]
 
 
 def cache_dir() -> Path:
