@@ -330,6 +330,7 @@ def _search(suite: str, episodes: int, seed: int, config: Any, version: str, bas
         obs = snap_obs.copy()
         done = np.zeros(n, dtype=bool)
         sc = np.full(n, 2 * FAILED)
+        bound = np.repeat(so_far, m)  # a candidate whose force passes it cannot be best
         for _ in range(limit - int(k_sw.min()) + 1):
             a, _ = plan.predict(obs)
             obs, _, term, trunc, _ = task.step(np.where(done[:, None], hold, a))
@@ -338,6 +339,15 @@ def _search(suite: str, episodes: int, seed: int, config: Any, version: str, bas
                 idx = np.flatnonzero(ended)
                 sc[idx] = score(task.episode_metrics(idx))
                 done |= ended
+                task.sim.freeze(idx)
+            # pruned: already at or above its episode's best success; its score for the
+            # ranking is that force, a lower bound (it never becomes the answer)
+            peak = task.sim.events.peak_reaction_force_N
+            cut = ~done & (bound < FAILED) & (peak >= bound)
+            if cut.any():
+                idx = np.flatnonzero(cut)
+                sc[idx] = peak[idx]
+                done |= cut
                 task.sim.freeze(idx)
             if done.all():
                 break
