@@ -10,9 +10,11 @@ The search (:func:`run_hindsight`):
 
 1. **The bases.** ``oracle`` and ``kalman`` each fly the episode; their speed commands
    (the actions, step by step) and scores are kept. A candidate's *score* is its peak
-   platform force if it succeeds (caught, latched, no box strike, upright, at rest) and
-   :data:`FAILED` plus its force (caught) or ``2 FAILED`` (not caught) otherwise, so any
-   success ranks above every failure.
+   platform force if it succeeds (caught, latched, no box strike, upright, at rest); a
+   failure scores above any success, the lightest failure (:func:`score`) a hard landing
+   whose only fault is a box on the rails, so that where no command can succeed (a sink
+   the suspension cannot take) the floor is still a landing, not a UAV dropped off the
+   platform's edge.
 2. **The correction.** Around the better base, a candidate adds a speed offset ``delta(t)``
    to the base's recorded commands (open loop: the base's feedback does not undo it) from
    ``window_s`` before the touchdown (the UAV-only replay's time, which the cart cannot
@@ -72,13 +74,28 @@ class HindsightSettings:
                              "bound_mps > 0, tol in [0, 1)")
 
 
-def score(m: dict[str, np.ndarray]) -> np.ndarray:
-    """Candidates' scores from their episode metrics (module docstring; lower is better)."""
+#: metrics :func:`score` reads
+SCORED = ("captured", "success", "peak_reaction_force_N", "failure_reason", "latched",
+          "crashed", "max_tilt_after_touchdown_rad")
+
+
+def score(m: dict[str, np.ndarray], upright_rad: float = 0.5) -> np.ndarray:
+    """Candidates' scores from their episode metrics (module docstring; lower is better).
+
+    A success scores its peak force; a hard landing (caught, latched, upright, not crashed,
+    its only failure a box on the rails: a sink no cart motion absorbs) ``FAILED`` plus its
+    force; any other caught UAV (tipped, slid off, crashed, not latched, the cart off the
+    track) ``2 FAILED`` plus its force; one not caught ``3 FAILED``.
+    """
     caught = np.asarray(m["captured"], dtype=bool)
-    force = np.asarray(m["peak_reaction_force_N"], dtype=float)
+    force = np.nan_to_num(np.asarray(m["peak_reaction_force_N"], dtype=float), nan=FAILED)
     ok = np.asarray(m["success"], dtype=bool)
-    return np.where(ok, force, np.where(caught, FAILED + np.nan_to_num(force, nan=FAILED),
-                                        2 * FAILED))
+    hard = caught & np.asarray([r == "box_contact" for r in m["failure_reason"]]) & \
+        np.asarray(m["latched"], dtype=bool) & ~np.asarray(m["crashed"], dtype=bool) & \
+        (np.nan_to_num(np.asarray(m["max_tilt_after_touchdown_rad"], dtype=float),
+                       nan=np.inf) < upright_rad)
+    return np.where(ok, force, np.where(hard, FAILED + force,
+                                        np.where(caught, 2 * FAILED + force, 3 * FAILED)))
 
 
 class Plan:
@@ -194,7 +211,7 @@ def run_hindsight(suite: str, episodes: int, seed: int, config: dict[str, Any] |
 
         rows, _ = run_landing(build, suite, episodes, seed, config, version=version)
         tapes[name] = holder["p"].tape
-        scores[name] = score(_columns(rows))
+        scores[name] = score(_columns(rows), probe.cfg.upright_limit_rad)
         rows_of[name] = rows
         if name == "oracle":
             t_td = holder["p"].policy.t_td.copy()
@@ -235,7 +252,7 @@ def run_hindsight(suite: str, episodes: int, seed: int, config: dict[str, Any] |
     rows, hist_out = run_landing(plan, suite, episodes, seed, config, history=history,
                                  record=record, version=version)
     rows_final = [dict(r, policy="hindsight") for r in rows]
-    final = score(_columns(rows_final))
+    final = score(_columns(rows_final), probe.cfg.upright_limit_rad)
     if not np.array_equal(final, best):
         bad = int(np.flatnonzero(final != best)[0])
         raise RuntimeError(f"hindsight: episode {bad} flown again scores {final[bad]}, the "
@@ -255,11 +272,11 @@ def run_hindsight(suite: str, episodes: int, seed: int, config: dict[str, Any] |
     return rows_final, hist_out, report
 
 
-def _columns(rows: list[dict[str, Any] | None]) -> dict[str, np.ndarray]:
-    keys = ("captured", "success", "peak_reaction_force_N")
-    return {k: np.array([np.nan if r is None or r[k] is None else r[k] for r in rows],
-                        dtype=float if k == "peak_reaction_force_N" else bool)
-            for k in keys}
+def _columns(rows: list[dict[str, Any]]) -> dict[str, np.ndarray]:
+    """The :data:`SCORED` metrics of evaluation rows as arrays (``None``: NaN)."""
+    return {k: np.array([np.nan if r[k] is None and k != "failure_reason" else r[k]
+                         for r in rows], dtype=object if k == "failure_reason" else float)
+            for k in SCORED}
 
 
 def _search(suite: str, episodes: int, seed: int, config: Any, version: str, base_name: str,
@@ -337,7 +354,7 @@ def _search(suite: str, episodes: int, seed: int, config: Any, version: str, bas
             ended = (term | trunc) & ~done
             if ended.any():
                 idx = np.flatnonzero(ended)
-                sc[idx] = score(task.episode_metrics(idx))
+                sc[idx] = score(task.episode_metrics(idx), task.cfg.upright_limit_rad)
                 done |= ended
                 task.sim.freeze(idx)
             # pruned: already at or above its episode's best success; its score for the
