@@ -358,8 +358,10 @@ class Kalman(Intercept):
     height filter at its last sample (straight-line, or quadratic where the UAV accelerates
     downwards) less the time since and less ``margin_s`` (the law converges that long
     before the touchdown and then holds the UAV's speed), never shorter than
-    ``horizon_ages`` times the data's age nor than ``min_time_to_go_s``; the law aims P at
-    ``aim_m`` from the platform centre with the UAV ``aim_speed_mps`` faster than the cart.
+    ``horizon_ages`` times the data's age nor than ``min_time_to_go_s``. The law tracks a
+    reference that brings P to ``aim_m`` from the platform centre at the touchdown with the
+    UAV ``aim_speed_mps`` faster than the cart (so ``aim_speed_mps`` times the time to
+    touchdown behind the aim before it).
 
     Settings: ``kalman`` in the task config (process noise as white-jerk spectral
     densities, measurement noise: "link", the episode's configured telemetry noise plus the
@@ -507,13 +509,17 @@ class Kalman(Intercept):
         t_pred = self.t + self.lead
         sx, _ = self.fx.predicted(t_pred)
         x_cart, v_cart = self.cart_now
-        e = sx[0] - (x_cart + v_cart * self.lead) - self.kc.aim_m
-        de = sx[1] - v_cart - self.kc.aim_speed_mps
         # the time to go from the height filter at its last sample (straight-line, or the
         # quadratic where the UAV accelerates downwards), less the time since: carrying the
         # flare's deceleration forward over a long age would predict the sink away
-        t_go = self.time_to_touchdown(np.maximum(self.fz.s[0], 0.0), self.fz.s[1],
-                                      self.fz.s[2]) - (t_pred - self.fz.t) - self.kc.margin_s
+        t_td = self.time_to_touchdown(np.maximum(self.fz.s[0], 0.0), self.fz.s[1],
+                                      self.fz.s[2]) - (t_pred - self.fz.t)
+        # the reference the law tracks: P reaching aim_m at the touchdown while the UAV
+        # closes at aim_speed_mps, so it is aim_speed_mps x t_td behind the aim now
+        ref = self.kc.aim_m - self.kc.aim_speed_mps * np.maximum(t_td, 0.0)
+        e = sx[0] - (x_cart + v_cart * self.lead) - ref
+        de = sx[1] - v_cart - self.kc.aim_speed_mps
+        t_go = t_td - self.kc.margin_s
         return e, de, sx[2], np.maximum(t_go, self.kc.horizon_ages * (age + delay_s))
 
 

@@ -8,7 +8,7 @@ physics: gabriel-flight       # gabriel with the UAV's induced drag (configs/phy
 time_limit_s: 30.0            # approaches last up to about 20 s (a slow UAV into a headwind)
 contact: platform             # the skid pads on the compliant platform, friction, latch (docs/model.md)
 
-kalman:                       # the kalman baseline's estimator (agents.landing_baselines.Kalman, docs/agents.md; tuned on degraded-train)
+kalman:                       # the kalman baseline's estimator (agents.landing_baselines.Kalman, docs/agents.md; tuned on degraded-train and distribution)
   jerk_psd_along_m2ps5: 0.6   # process noise: white jerk of the UAV's contact point along the track, its spectral density [m^2/s^5]
   jerk_psd_height_m2ps5: 15.0 # ... and in height [m^2/s^5] (the flare changes the sink fast: the height follows its samples closely)
   accel_prior_mps2: 2.0       # 1 sigma of the UAV's acceleration before the samples show it [m/s^2]
@@ -18,11 +18,11 @@ kalman:                       # the kalman baseline's estimator (agents.landing_
   noise_floor_m: 0.005        # the least measurement noise the filter assumes (an ideal link is not exact to it) [m]
   noise_floor_mps: 0.01       # ... for the velocity [m/s]
   lead_s: lag                 # predicted past the sample's age by this [s]: "lag" = the speed loop's time constant, cart mass / kp
-  horizon_ages: 0.32          # the guidance's time to go is at least this many ages of the data (age + sensor delay) ...
-  min_time_to_go_s: 0.17      # ... and at least this [s]: the law's gains stop growing there
+  horizon_ages: 0.0           # the guidance's time to go is at least this many ages of the data (age + sensor delay) ...
+  min_time_to_go_s: 0.16      # ... and at least this [s]: the law's gains stop growing there
   margin_s: 0.35              # the law converges this long before the predicted touchdown, then holds the UAV's speed [s]
-  aim_m: 0.0                  # where P should come down, along the track from the platform's centre [m]
-  aim_speed_mps: 0.14         # the UAV's speed over the cart's it should come down with, along the track [m/s]
+  aim_m: 0.02                 # where P should come down, along the track from the platform's centre [m]
+  aim_speed_mps: 0.0          # the UAV's speed over the cart's it should come down with, along the track [m/s]
 
 autopilot:                    # envs.autopilot.AutopilotConfig; scenarios override per approach
   flare_height_m: 1.5         # where the exponential flare begins (height of P above the platform)
