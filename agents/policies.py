@@ -2,7 +2,9 @@
 
 A policy spec is a baseline name (``uncontrolled``, ``follow``, ``intercept``, ``oracle``
 for landing; ``optimizer`` for take-off), a path to a saved SB3 model (``.zip``), or
-``pretrained:NAME`` for ``agents/pretrained/NAME.zip``. Every policy here answers
+``pretrained:NAME`` for ``agents/pretrained/NAME.zip``, or ``onnx:FILE`` for a policy
+exported by ``agents.export`` (run by onnxruntime; a residual's base runs beside it). Every
+policy here answers
 ``predict(obs, state, episode_start, deterministic) -> (actions, state)`` on a batch and
 ``reset(idx, info)`` when copies start a new episode.
 
@@ -15,6 +17,7 @@ arrays). Loading checks the environment id against the task it is asked to drive
 from __future__ import annotations
 
 import difflib
+import json
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +29,7 @@ PRETRAINED = Path(__file__).resolve().parent / "pretrained"
 LANDING_BASELINES = ("uncontrolled", "follow", "intercept", "kalman", "oracle")
 LANDING_IDS = registry.LANDING_IDS
 TAKEOFF_BASELINES = ("optimizer",)
+META_KEY = "maglaunch"  # the metadata entry of an exported ONNX file (agents.export)
 
 
 class PolicyError(ValueError):
@@ -107,6 +111,74 @@ class SB3Policy:
         return action, None
 
 
+def onnx_session(path: str | Path) -> Any:
+    """An onnxruntime session on one thread for ``path`` (an error naming the file)."""
+    import onnxruntime as ort
+
+    opts = ort.SessionOptions()
+    opts.intra_op_num_threads = 1
+    opts.inter_op_num_threads = 1
+    try:
+        return ort.InferenceSession(str(path), sess_options=opts,
+                                    providers=["CPUExecutionProvider"])
+    except Exception as e:  # noqa: BLE001 - onnxruntime's own error types: the file is unusable
+        reason = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise PolicyError(f"ONNX file {str(path)!r} cannot be loaded: {reason}") from None
+
+
+def onnx_metadata(session: Any, path: str | Path) -> dict[str, Any]:
+    """The maglaunch metadata an exported file carries, checked."""
+    text = session.get_modelmeta().custom_metadata_map.get(META_KEY)
+    where = f"ONNX file {str(path)!r}"
+    if text is None:
+        raise PolicyError(f"{where} was not written by agents.export: it has no "
+                          f"{META_KEY!r} metadata")
+    try:
+        info = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise PolicyError(f"{where}: its {META_KEY!r} metadata is not valid JSON: {e}") \
+            from None
+    if not isinstance(info, dict) or not isinstance(info.get("env_id"), str):
+        raise PolicyError(f"{where}: its {META_KEY!r} metadata names no env_id")
+    return info
+
+
+class OnnxPolicy:
+    """An exported policy run by onnxruntime on one thread; ``predict`` as SB3Policy's."""
+
+    needs: tuple[str, ...] = ()
+
+    def __init__(self, path: str | Path, env_id: str, observation_space: Any,
+                 action_space: Any, name: str | None = None):
+        path = Path(path)
+        if not path.is_file():
+            raise PolicyError(f"ONNX policy file {str(path)!r} does not exist")
+        self.session = onnx_session(path)
+        self.meta = onnx_metadata(self.session, path)
+        if self.meta["env_id"] != env_id:
+            raise PolicyError(f"policy {str(path)!r} was exported for {self.meta['env_id']!r} "
+                              f"and cannot drive {env_id!r}")
+        shapes = (self.meta.get("obs_dim"), self.meta.get("act_dim"))
+        want = (observation_space.shape[0], action_space.shape[0])
+        if shapes != want:
+            raise PolicyError(f"policy {str(path)!r} maps observations of {shapes[0]} to "
+                              f"actions of {shapes[1]}; {env_id} has {want[0]} and {want[1]}")
+        self.name = name or path.stem
+
+    def reset(self, idx: Any, info: dict[str, np.ndarray] | None = None) -> None:
+        """Stateless: nothing to forget."""
+
+    def predict(self, observation: np.ndarray, state: Any = None,
+                episode_start: np.ndarray | None = None, deterministic: bool = True
+                ) -> tuple[np.ndarray, Any]:
+        if not deterministic:
+            raise PolicyError(f"policy {self.name!r} is an exported deterministic policy: "
+                              "it has no stochastic mode")
+        obs = np.ascontiguousarray(np.atleast_2d(observation), dtype=np.float64)
+        (action,) = self.session.run(None, {"obs": obs})
+        return action, None
+
+
 def read_metadata(path: Path) -> dict[str, Any]:
     """A model's ``.json`` (written by ``training.train``), every field checked."""
     from agents.model_files import ModelFileError, read_json
@@ -169,9 +241,14 @@ def make_policy(spec: str, task: Any, env_id: str) -> Any:
 
             return TakeoffOptimizer(task.cfg)
         allowed = TAKEOFF_BASELINES
-    if spec.endswith(".zip") or spec.startswith("pretrained:"):
-        learned = SB3Policy(resolve_model_path(spec), env_id, task.single_observation_space,
-                            task.single_action_space, name=spec)
+    if spec.endswith(".zip") or spec.startswith(("pretrained:", "onnx:")):
+        if spec.startswith("onnx:"):
+            learned = OnnxPolicy(spec.split(":", 1)[1], env_id, task.single_observation_space,
+                                 task.single_action_space, name=spec)
+        else:
+            learned = SB3Policy(resolve_model_path(spec), env_id,
+                                task.single_observation_space, task.single_action_space,
+                                name=spec)
         res = learned.meta.get("residual")
         if res is None:
             return learned
@@ -187,7 +264,8 @@ def make_policy(spec: str, task: Any, env_id: str) -> Any:
     hint = difflib.get_close_matches(spec, list(allowed), n=1)
     extra = f" Did you mean {hint[0]!r}?" if hint else ""
     raise PolicyError(f"policy {spec!r} is not allowed for {env_id}: choose a baseline "
-                      f"{list(allowed)}, a saved model '.zip' or 'pretrained:NAME'.{extra}")
+                      f"{list(allowed)}, a saved model '.zip', 'pretrained:NAME' or an exported "
+                      f"'onnx:FILE'.{extra}")
 
 
 def make_base(spec: str, task: Any, env_id: str) -> Any:

@@ -267,6 +267,39 @@ def bench_ppo_single(timesteps: int = 4096, backend_name: str | None = None,
             "batch_size": model.batch_size, "n_epochs": model.n_epochs}
 
 
+def bench_decision(model: str = "pretrained:landing-ppo", calls: int = 2000
+                   ) -> dict[str, Any]:
+    """One decision of a saved policy at batch 1 on one thread, medians.
+
+    SB3's predict against the exported ONNX graph (``agents.export``), with the 20 ms
+    control period beside them.
+    """
+    import tempfile
+
+    import torch
+
+    from agents.export import CONTROL_PERIOD_S, export, latency, load_saved
+    from agents.policies import read_metadata, resolve_model_path
+
+    torch.set_num_threads(1)
+    path = resolve_model_path(model)
+    policy = load_saved(path, read_metadata(path), model)
+    obs = np.zeros((1, policy.model.observation_space.shape[0]))
+    for _ in range(50):
+        policy.predict(obs)
+    times = np.empty(calls)
+    for i in range(calls):
+        t = time.perf_counter()
+        policy.predict(obs)
+        times[i] = time.perf_counter() - t
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "policy.onnx"
+        export(model, out, check=1000)
+        onnx_s = latency(out, calls)
+    return {"model": model, "sb3_predict_us": float(np.median(times)) * 1e6,
+            "onnx_us": onnx_s * 1e6, "control_period_ms": CONTROL_PERIOD_S * 1e3}
+
+
 def machine() -> dict[str, Any]:
     """What the numbers were measured on."""
     return {"python": sys.version.split()[0], "numpy": np.__version__,
@@ -285,6 +318,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--ppo", action="store_true",
                     help="also measure the share of PPO runs spent in Landing-v1 (one "
                     "gymnasium.make environment with SB3's defaults, and the shipped config)")
+    ap.add_argument("--decision", metavar="MODELS",
+                    help="also time one decision of these saved models (comma-separated, "
+                    "e.g. pretrained:landing-ppo) at batch 1 on one thread: SB3's predict "
+                    "and the exported ONNX graph")
     ap.add_argument("--json", type=Path, help="also write the results to this JSON file")
     ap.add_argument("--soak", type=float, metavar="SUBSTEPS",
                     help="instead: the soak check (evaluation.soak) for this many copy-"
@@ -346,6 +383,12 @@ def main(argv: list[str] | None = None) -> int:
                   f"{r['n_steps']}, batch {r['batch_size']}, {r['n_epochs']} epochs), "
                   f"{r['backend']}: {r['steps_per_s']:,.0f} steps/s, "
                   f"{100 * r['env_fraction']:.1f} % of the wall-clock time in the environment")
+    if args.decision:
+        out["decision"] = [bench_decision(m) for m in args.decision.split(",")]
+        for r in out["decision"]:
+            print(f"one decision of {r['model']}, batch 1, one thread: SB3 predict "
+                  f"{r['sb3_predict_us']:.0f} us, ONNX (onnxruntime) {r['onnx_us']:.1f} us; "
+                  f"control period {r['control_period_ms']:.0f} ms")
     if args.json:
         write_json(args.json, out)
         print(f"wrote {args.json}")

@@ -4,7 +4,8 @@
 [--episodes-per-scenario K] [--seed S] --out DIR [--record]``
 
 A policy is a baseline (landing: ``uncontrolled``, ``follow``, ``intercept``, ``oracle``;
-take-off: ``optimizer``), a saved SB3 model (``.zip``) or ``pretrained:NAME``. A SUITE is a
+take-off: ``optimizer``), a saved SB3 model (``.zip``), ``pretrained:NAME`` or a policy
+exported to ONNX, ``onnx:FILE`` (``agents.export``). A SUITE is a
 suite or scenario name or ``random:SEED:N``; several, comma-separated, are evaluated one
 after the other. For every policy and suite, one batch runs every scenario ``K`` times:
 copy ``j`` plays scenario ``j // K`` with seed ``S + j``, so all policies meet the same
