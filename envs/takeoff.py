@@ -35,10 +35,12 @@ CONTEXT_NAMES = ("uav_mass_kg", "wind_along_mps", "track_length_m", "motor_force
 CTX_OFFSET = np.array([1.5, 0.0, 60.0, 100.0])
 CTX_SCALE = np.array([0.2, 5.0, 60.0, 80.0])
 ACTION_NAMES = ("thrust_N", "pitch_rad", "motor_force_N")
-REWARD_TERMS = ("run_length", "load_factor", "no_liftoff", "sink", "box_contact")
-FAILURES = ("no_liftoff", "box_contact")
+REWARD_TERMS = ("run_length", "load_factor", "no_liftoff", "sink", "box_contact", "crash")
+#: in this order of precedence: a take-off with several faults is named by the first
+FAILURES = ("no_liftoff", "crashed", "box_contact", "sank")
 METRICS = ("success", "failure_reason", "liftoff_time_s", "liftoff_speed_mps",
-           "liftoff_distance_m", "peak_load_factor", "min_clearance_m", "sinks", "return",
+           "liftoff_distance_m", "peak_load_factor", "min_clearance_m", "sinks", "crashed",
+           "return",
            "thrust_N", "pitch_rad", "motor_force_N", "scenario")
 #: P2's three simulations as contexts (1.5 kg, calm, track long enough, 60 N)
 PAPER_CONTEXTS = np.array([[1.5, 0.0, 250.0, 60.0]] * 3)
@@ -72,6 +74,7 @@ class TakeoffReward:
     no_liftoff: float = field_range(0.0, 1e4)
     sink: float = field_range(0.0, 1e4)
     box_contact: float = field_range(0.0, 1e4)
+    crash: float = field_range(0.0, 1e4)
 
 
 @dataclass(frozen=True)
@@ -208,6 +211,7 @@ class TakeoffTask(Task):
             "no_liftoff": np.where(res["no_liftoff"], -w.no_liftoff, 0.0),
             "sink": np.where(res["sinks"], -w.sink, 0.0),
             "box_contact": np.where(res["box_contact"], -w.box_contact, 0.0),
+            "crash": np.where(res["crashed"], -w.crash, 0.0),
         }
         reward = sum(terms.values())
         res["return"] = reward
@@ -259,6 +263,9 @@ class TakeoffTask(Task):
             if rec is not None:
                 rec.sample(motor, acts, wind)
             y = sim.state
+            # a UAV on the ground has crashed and lies still (envs.physics): its take-off ends
+            # there, and the stop itself (the velocity set to zero) is no flight load
+            active &= np.isnan(ev.crash_time_s)
             acc = (y[UAV_VEL] - v_prev) / dt
             v_prev = y[UAV_VEL].copy()
             load = np.sqrt(acc[0] ** 2 + acc[1] ** 2 + (acc[2] - g) ** 2) / g
@@ -279,9 +286,10 @@ class TakeoffTask(Task):
         h_at = np.where(lifted, h_lo, np.nan)
         sinks = lifted & (min_h < h_at - 1e-4)
         box = ~np.isnan(ev.box_contact_time_s)
-        fail = np.where(no_lift | ~lifted, 0, np.where(box, 1, -1))
+        crashed = lifted & ~np.isnan(ev.crash_time_s)
+        fail = np.select([~lifted, crashed, box, sinks], [0, 1, 2, 3], -1)
         return {
-            "success": lifted & ~sinks & ~box,
+            "success": lifted & ~sinks & ~box & ~crashed,
             "failure_reason": np.array([None if f < 0 else FAILURES[f] for f in fail],
                                        dtype=object),
             "liftoff_time_s": np.where(lifted, ev.liftoff_time_s, np.nan),
@@ -291,6 +299,7 @@ class TakeoffTask(Task):
             "peak_load_factor": peak_n,
             "min_clearance_m": np.where(lifted, min_clear, np.nan),
             "sinks": sinks,
+            "crashed": crashed,
             "no_liftoff": ~lifted,
             "box_contact": box,
             **{k: v.copy() for k, v in settings.items()},
@@ -340,8 +349,9 @@ class TakeoffEnv(SingleEnv):
     ``-w x / 100 m`` (the run to lift-off; the whole track without lift-off);
     ``load_factor`` ``-w (n_peak - 1)`` with ``n`` the UAV's specific force over g, peak over
     the episode; penalties ``no_liftoff`` (no lift-off within the usable track), ``sink``
-    (the UAV falls below its lift-off height afterwards: rail-strike risk) and
-    ``box_contact`` (a support box touches the rails).
+    (the UAV falls below its lift-off height afterwards: rail-strike risk),
+    ``box_contact`` (a support box touches the rails) and ``crash`` (the UAV touches the
+    ground after lift-off: it is lost; its take-off ends there).
 
     ## Starting State
     Cart and UAV at rest on the track at the equilibrium gap. The context is drawn from

@@ -76,6 +76,7 @@ def summarise(rows: list[dict[str, Any]], metrics: tuple[str, ...]) -> dict[str,
                 r["max_tilt_after_touchdown_rad"] is not None
                 and r["max_tilt_after_touchdown_rad"] < UPRIGHT_RAD for r in caught) / n
             entry["latched_rate"] = float(np.mean([bool(r["latched"]) for r in mine]))
+        if "crashed" in mine[0]:  # Landing-v1 and take-off: the UAV touched the ground
             entry["crash_rate"] = float(np.mean([bool(r["crashed"]) for r in mine]))
         for metric in metrics:
             vals = np.array([np.nan if r.get(metric) is None else r[metric] for r in mine],

@@ -22,3 +22,4 @@ reward:
   no_liftoff: 5.0             # -w when the UAV has not lifted off within the usable track
   sink: 2.0                   # -w when it sinks below its lift-off height afterwards
   box_contact: 5.0            # -w when a support box touches the rails (cart pitched into them)
+  crash: 10.0                 # -w when the UAV touches the ground after lift-off (it sank 0.3 m below the rails): the aircraft is lost, worse than a launch not made

@@ -322,6 +322,29 @@ def test_takeoff_paper_contexts_reproduce_the_gabriel_liftoffs():
     assert r[1] > r[0]  # thrust and pitch shorten the run: a better take-off
 
 
+def test_takeoff_that_sinks_to_the_ground_is_a_crash():
+    """Issue 22: a short track with a weak motor, full thrust and pitch: the UAV lifts off at
+    about 21 m/s, sinks 0.3 m to the ground. A failure with its name and its penalty; the
+    stop on the ground is no flight load (it read 121 g before)."""
+    from envs.takeoff import FAILURES, TakeoffTask
+
+    t = TakeoffTask(num_envs=2)
+    t.reset(np.arange(2), [0, 1], None)
+    t.context[:] = [[1.612, 2.635, 15.007, 44.952], [1.5, 0.0, 250.0, 60.0]]
+    _, r, done, _, info = t.step(np.array([[1.0, 0.992, -0.154], [0.2, -0.25, -0.75]]))
+    m = t.episode_metrics(np.arange(2))
+    assert done.all() and FAILURES == ("no_liftoff", "crashed", "box_contact", "sank")
+    assert m["crashed"].tolist() == [True, False] and m["sinks"][0]
+    assert m["failure_reason"].tolist() == ["crashed", None] and m["success"].tolist() == \
+        [False, True]
+    assert m["liftoff_speed_mps"][0] == pytest.approx(21.07, abs=0.05)
+    assert m["min_clearance_m"][0] < -0.25
+    assert 1.0 < m["peak_load_factor"][0] < 3.0
+    assert info["reward_terms"]["crash"].tolist() == [-t.cfg.reward.crash, 0.0]
+    assert info["reward_terms"]["sink"][0] == -t.cfg.reward.sink
+    assert sum(info["reward_terms"].values()) == pytest.approx(r)
+
+
 def test_takeoff_contexts_are_seeded_per_copy():
     venv = gymnasium.make_vec("MagLaunch/Takeoff-v0", num_envs=4)
     o, _ = venv.reset(seed=9)
