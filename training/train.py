@@ -1,7 +1,8 @@
 """Train a cart policy with SB3 PPO or SAC on the batched SB3 face of a maglaunch task.
 
 ``python -m training.train --config configs/<file>.yaml [--total-timesteps N] [--seed S]
-[--run-dir DIR] [--resume DIR] [--num-envs N]``
+[--run-dir DIR] [--resume DIR] [--num-envs N] [--set KEY=VALUE ...]``; ``--seeds 0,1,2,3,4
+[--jobs J]`` trains one run folder per seed in parallel processes (:func:`seed_runs`).
 
 The run folder holds ``config.yaml`` (resolved), ``command.txt``, ``tb/`` (tensorboard:
 SB3's losses plus every reward term and the task metrics), ``checkpoints/step_*/`` (model,
@@ -470,6 +471,87 @@ def train(cfg: TrainConfig, run: Path, resume: bool = False, progress: bool = Tr
     return model
 
 
+def seed_runs(argv: list[str], seeds: list[int], jobs: int, config: Path,
+              run_dir: Path | None) -> int:
+    """Train one run folder per seed, ``jobs`` processes at a time; 0 when all succeeded.
+
+    Each seed is the single-seed command (``--seed S --run-dir DIR``) in its own process,
+    its output in ``DIR/train.log``; a seed whose folder holds ``final_model.zip`` is done
+    and skipped, one with checkpoints but no final model resumes (``--resume DIR``), so
+    the same command run again after an interruption finishes what is missing. The physics
+    kernel's threads are shared out (``NUMBA_NUM_THREADS``: the cores over ``jobs``); the
+    learner keeps the config's ``torch_threads``. A run's results do not depend on either.
+    """
+    import subprocess
+
+    rest = _without(argv, ("--seeds", "--jobs", "--run-dir", "--config", "--seed"))
+    plan = []
+    for seed in seeds:
+        run = (run_dir / f"seed{seed}") if run_dir is not None else \
+            Path("runs") / f"{config.stem}_seed{seed}"
+        if (run / "final_model.zip").is_file():
+            print(f"seed {seed}: {run} is done (final_model.zip), skipped")
+            continue
+        if last_checkpoint(run) is not None:
+            cmd = ["--resume", str(run), "--no-progress"]
+        else:
+            cmd = ["--config", str(config), "--seed", str(seed), "--run-dir", str(run),
+                   "--no-progress", *rest]
+        plan.append((seed, run, [sys.executable, "-m", "training.train", *cmd]))
+    env = {**os.environ, "NUMBA_NUM_THREADS": str(max(1, (os.cpu_count() or 1) // jobs))}
+    running: list[tuple[int, Path, Any, float, Any]] = []
+    failed = []
+    while plan or running:
+        while plan and len(running) < jobs:
+            seed, run, cmd = plan.pop(0)
+            run.mkdir(parents=True, exist_ok=True)
+            log = open(run / "train.log", "a", encoding="utf-8")  # noqa: SIM115 - closed below
+            print(f"seed {seed}: {' '.join(shlex.quote(c) for c in cmd[1:])}", flush=True)
+            running.append((seed, run, subprocess.Popen(cmd, stdout=log, stderr=log, env=env),
+                            time.perf_counter(), log))
+        time.sleep(0.2)
+        for item in list(running):
+            seed, run, proc, t0, log = item
+            if proc.poll() is None:
+                continue
+            running.remove(item)
+            log.close()
+            took = time.perf_counter() - t0
+            if proc.returncode == 0:
+                print(f"seed {seed}: done in {took:.0f} s: {run}", flush=True)
+            else:
+                failed.append(seed)
+                print(f"seed {seed}: failed (exit {proc.returncode}) after {took:.0f} s; its "
+                      f"output: {run / 'train.log'}", file=sys.stderr, flush=True)
+    return 1 if failed else 0
+
+
+def _without(argv: list[str], flags: tuple[str, ...]) -> list[str]:
+    """``argv`` less ``flags`` and their values (``--flag V`` or ``--flag=V``)."""
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+            continue
+        name = a.split("=", 1)[0]
+        if name in flags:
+            skip = "=" not in a
+            continue
+        out.append(a)
+    return [a for a in out if a != "--no-progress"]
+
+
+def _seed_list(text: str) -> list[int]:
+    try:
+        seeds = [int(x) for x in text.split(",")]
+    except ValueError:
+        seeds = []
+    if not seeds or any(x < 0 for x in seeds) or len(set(seeds)) != len(seeds):
+        raise ValueError(f"--seeds {text!r} is not allowed: distinct integers >= 0, "
+                         "comma-separated, e.g. 0,1,2,3,4")
+    return seeds
+
+
 def main(argv: list[str] | None = None) -> int:
     """Command-line entry point."""
     ap = argparse.ArgumentParser(prog="python -m training.train",
@@ -477,6 +559,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--config", type=Path, help="training config (YAML)")
     ap.add_argument("--total-timesteps", type=int)
     ap.add_argument("--seed", type=int)
+    ap.add_argument("--seeds", help="train one run folder per seed (comma-separated, e.g. "
+                    "0,1,2,3,4): runs/CONFIG_seedS, or DIR/seedS under --run-dir DIR; run "
+                    "again, it skips finished seeds and resumes interrupted ones")
+    ap.add_argument("--jobs", type=int, help="with --seeds: processes at once (default: the "
+                    "number of cores, at most the number of seeds)")
     ap.add_argument("--run-dir", type=Path)
     ap.add_argument("--resume", type=Path, help="continue the run in this folder")
     ap.add_argument("--num-envs", type=int)
@@ -497,6 +584,28 @@ def main(argv: list[str] | None = None) -> int:
         overrides["seed"] = args.seed
     if args.num_envs is not None:
         overrides["env.num_envs"] = args.num_envs
+    if args.jobs is not None and args.seeds is None:
+        ap.error("--jobs goes with --seeds")
+    if args.seeds is not None:
+        try:
+            seeds = _seed_list(args.seeds)
+        except ValueError as e:
+            ap.error(str(e))
+        if args.seed is not None or args.resume is not None:
+            ap.error("--seeds trains (or resumes) each seed's folder itself: drop --seed and "
+                     "--resume")
+        if args.config is None:
+            ap.error("--config is required with --seeds")
+        if args.jobs is not None and args.jobs < 1:
+            ap.error(f"--jobs = {args.jobs} is not allowed: at least 1")
+        jobs = args.jobs or min(len(seeds), os.cpu_count() or 1)
+        try:
+            load_train_config(args.config, overrides)  # a bad config fails here, once
+        except (ConfigError, FileNotFoundError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        return seed_runs(list(argv if argv is not None else sys.argv[1:]), seeds, jobs,
+                         args.config, args.run_dir)
     try:
         if args.resume is not None:
             run = args.resume

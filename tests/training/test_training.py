@@ -176,6 +176,39 @@ def test_kill_and_resume_loses_nothing_and_same_seed_same_checkpoint(tmp_path, d
                            c / "final_model.zip")
 
 
+@pytest.mark.slow
+def test_seeds_train_one_folder_each_in_parallel_and_finish_what_is_missing(tmp_path):
+    cfg = write(tmp_path, "small.yaml", {**SMALL_PPO, "total_timesteps": 2048,
+                                         "checkpoint_every": 1024})
+    runs = tmp_path / "runs"
+    r = train("--config", str(cfg), "--seeds", "3,4", "--jobs", "2", "--run-dir", str(runs))
+    assert r.returncode == 0, r.stderr[-3000:]
+    for s in (3, 4):
+        assert yaml.safe_load((runs / f"seed{s}" / "config.yaml").read_text())["seed"] == s
+        assert (runs / f"seed{s}" / "train.log").is_file()
+    assert not same_params(runs / "seed3" / "final_model.zip", runs / "seed4" / "final_model.zip")
+    # a seed of the set is the single-seed run, bit for bit (its own process, shared threads)
+    one = tmp_path / "one"
+    assert train("--config", str(cfg), "--seed", "3", "--run-dir", str(one)).returncode == 0
+    assert same_params(runs / "seed3" / "final_model.zip", one / "final_model.zip")
+    # run again: a finished seed is skipped, an interrupted one resumes from its checkpoint
+    (runs / "seed4" / "final_model.zip").unlink()
+    r = train("--config", str(cfg), "--seeds", "3,4", "--run-dir", str(runs))
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "seed 3: " in r.stdout and "skipped" in r.stdout.split("seed 3: ")[1].split("\n")[0]
+    lines = (runs / "seed4" / "command.txt").read_text().splitlines()
+    assert len(lines) == 2 and "--resume" in lines[1]
+    assert len((runs / "seed3" / "command.txt").read_text().splitlines()) == 1
+    assert (runs / "seed4" / "final_model.zip").is_file()
+    # bad input
+    for bad, msg in ((["--seeds", "1,1"], "distinct"), (["--seeds", "a"], "not allowed"),
+                     (["--seeds", "1", "--seed", "2"], "drop --seed"),
+                     (["--jobs", "2"], "goes with --seeds"),
+                     (["--seeds", "1", "--jobs", "0"], "at least 1")):
+        r = train("--config", str(cfg), *bad)
+        assert r.returncode == 2 and msg in r.stderr, (bad, r.stderr)
+
+
 def test_bad_training_input(tmp_path):
     bad = write(tmp_path, "bad.yaml", {**SMALL_PPO, "algo_kwargs": {"n_step": 32}})
     r = train("--config", str(bad), "--run-dir", str(tmp_path / "x"))
