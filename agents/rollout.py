@@ -173,7 +173,7 @@ def run_takeoff(spec: Any, suite: str, episodes: int, seed: int,
     for j in range(n):
         row = {"policy": name, "suite": suite, "scenario": m["scenario"][j], "seed": seed + j,
                "decision_time_s": decision}
-        for key in ("success", "failure_reason", *TAKEOFF_METRICS[:-2], "return",
+        for key in ("success", "failure_reason", "crashed", *TAKEOFF_METRICS[:-2], "return",
                     "thrust_N", "pitch_rad", "motor_force_N"):
             row[key] = python_scalar(m[key][j])
         rows.append(row)
