@@ -20,7 +20,8 @@ the mean return, the success rate and the crash rate. Over a group's runs, with 
 
 - the interquartile mean (IQM) of every headline score with its 95 % interval;
 - the probability of improvement over ``--reference`` (landing: a lower p95 force;
-  take-off: a higher mean return), ``P(X > Y)`` with its interval;
+  take-off: a higher mean return), ``P(X > Y)`` with its interval; take-off also the
+  objective gap ``(R_run - R_ref) / |R_ref|`` of the mean return, its IQM and interval;
 - with ``--floor`` (landing: ``hindsight``), the share of the reference's gap to the floor
   that the group closes, ``(F_ref - F_run) / (F_ref - F_floor)`` per run, its IQM and
   interval, and the headroom ``F_ref - F_floor`` beside it;
@@ -251,6 +252,12 @@ def analyse(rows: list[dict[str, Any]], groups: dict[str, list[str]], suites: li
                     x = sign * np.array([r[key] for r in runs])
                     y = sign * np.array([r[key] for r in per_run[reference]])
                     e["improvement_over_reference"] = improvement(x, y, reps, base + 7 * g_i + 5)
+                if not landing and reference is not None and g != reference:
+                    r_ref = float(np.mean([r["return_mean"] for r in per_run[reference]]))
+                    gap = np.array([(r["return_mean"] - r_ref) / abs(r_ref) if r_ref
+                                    else np.nan for r in runs])
+                    e["objective_gap"] = {"per_run": gap.tolist(),
+                                          **iqm_interval(gap, reps, base + 7 * g_i + 6)}
                 if landing and floor is not None and reference is not None \
                         and g not in (reference, floor):
                     f_ref = float(np.mean([r["force_p95_N"] for r in per_run[reference]]))
@@ -303,9 +310,12 @@ def report(result: dict[str, Any], landing: bool) -> str:
             head.append("P(better than " + ref + ")")
         if floor:
             head.append(f"gap {ref} - {floor} closed [%]")
+        if ref and not landing:
+            head.append(f"objective gap to {ref} [%]")
         lines += ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
         for g, e in entry.items():
-            cells = [g, str(e["runs"]), *(_fmt(e[k], k in RATES) for k in names)]
+            cells = [g, str(e["runs"]), *(_fmt(e[k], k in RATES, 1 if landing or k in RATES
+                                               else 4) for k in names)]
             if ref:
                 p = e.get("improvement_over_reference")
                 cells.append("-" if p is None else
@@ -314,6 +324,9 @@ def report(result: dict[str, Any], landing: bool) -> str:
                 c = e.get("gap_closed")
                 cells.append("-" if c is None else
                              f"{_fmt(c, True)} of {c['headroom_N']:.1f} N")
+            if ref and not landing:
+                o = e.get("objective_gap")
+                cells.append("-" if o is None else _fmt(o, True, 2))
             lines.append("| " + " | ".join(cells) + " |")
         scen = {p.split("/", 1)[1]: v for p, v in result["suites"].items()
                 if p.startswith(part + "/")}

@@ -113,3 +113,21 @@ def test_bad_input_names_it(tmp_path, capsys):
         assert compare.main([*base, *extra]) == 2
         assert msg in capsys.readouterr().err, extra
     assert not (tmp_path / "x").exists()
+
+
+def test_takeoff_scores_and_objective_gap():
+    def rows(group, run, returns, crashed=()):
+        return [{"group": group, "run": run, "suite": "random:1:4", "scenario": "drawn",
+                 "success": i not in crashed, "crashed": i in crashed, "return": x}
+                for i, x in enumerate(returns)]
+    data = rows("optimizer", 0, [-0.5, -0.5, -0.6, -0.6]) \
+        + rows("sac", 0, [-0.5, -0.6, -0.6, -0.6]) + rows("sac", 1, [-0.5, -0.5, -0.6, -12.6],
+                                                          crashed=(3,))
+    r = compare.analyse(data, {"sac": ["a", "b"], "optimizer": ["optimizer"]},
+                        ["random:1:4"], False, "optimizer", None, 300)["suites"]["random:1:4"]
+    assert r["sac"]["return_mean"]["per_run"] == pytest.approx([-0.575, -3.55])
+    assert r["sac"]["crash_rate"]["per_run"] == [0.0, 0.25]
+    assert r["sac"]["objective_gap"]["per_run"] == pytest.approx(
+        [(-0.575 + 0.55) / 0.55, (-3.55 + 0.55) / 0.55])
+    assert r["sac"]["improvement_over_reference"]["p"] == 0.0
+    assert "profile" not in r["sac"]
