@@ -4,15 +4,19 @@
 # A low entropy target keeps the squashed Gaussian narrow: with SB3's default (-3) the mean
 # sat away from the action bounds, where the optimum lies (motor force near its lower end),
 # and the policy stalled 9 % short of the per-context optimiser (docs/agents.md).
-# The shipped agents/pretrained/takeoff-sac is this config's best (= final) model.
+# The task's reward counts a crash (the UAV on the ground after lift-off) at 10, a lost
+# aircraft. The shipped agents/pretrained/takeoff-sac is seed 1's best model (step 204,800,
+# by the evaluation on random:7:64, where it beat seed 0's) of
+# `python -m training.train --config configs/takeoff_sac.yaml --seeds 0,1` (README); this
+# config's own seed is 1, so a plain run of it makes that model.
 algo: sac
 description: SAC take-off settings policy on the context distribution.
 env:
   id: MagLaunch/Takeoff-v0
   num_envs: 4096
   kwargs: {scenario: default}
-seed: 0
-total_timesteps: 57344           # 14 steps of 4096 take-offs
+seed: 1                          # the shipped model's (seeds 0 and 1 trained; 1 won the selection)
+total_timesteps: 229376          # 56 steps of 4096 take-offs (57,344 stopped 5 % short)
 checkpoint_every: 20480
 normalize: {obs: false, reward: false, clip_obs: 10.0, clip_reward: 10.0}
 policy: {net_arch: [128, 128], activation: relu}
