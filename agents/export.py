@@ -113,9 +113,9 @@ def export(spec: str, out: str | Path, check: int = 10_000, seed: int = 0
     from envs.files import atomic_write
 
     path = resolve_model_path(spec)
-    meta = read_metadata(path) if path.is_file() else None
-    if meta is None:
+    if not path.is_file():
         raise PolicyError(f"policy model file {str(path)!r} does not exist")
+    meta = read_metadata(path)
     policy = load_saved(path, meta, spec)
     module = _module(policy)
     d = policy.model.observation_space.shape[0]

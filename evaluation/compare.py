@@ -270,7 +270,7 @@ def analyse(rows: list[dict[str, Any]], groups: dict[str, list[str]], suites: li
                                        "per_run": closed.tolist(),
                                        **iqm_interval(closed, reps, base + 7 * g_i + 6)}
                 entry[g] = e
-            if landing and not is_draws(suite) and part == suite or landing and is_draws(suite):
+            if landing and part == suite:  # the profile: per suite
                 forces = {g: np.array([[np.inf if not r["captured"] or r[FORCE] is None
                                         else r[FORCE] for r in prow
                                         if r["group"] == g and r["run"] == i]
