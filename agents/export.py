@@ -182,19 +182,23 @@ def parity(policy: SB3Policy, onnx_policy: OnnxPolicy, n: int = 10_000, seed: in
     return float(np.max(np.abs(np.asarray(a_sb3, np.float64) - a_onnx)))
 
 
-def latency(path: str | Path, calls: int = 2000) -> float:
-    """Median seconds of one decision at batch 1, onnxruntime on one thread."""
-    session = onnx_session(path)
-    d = session.get_inputs()[0].shape[1]
-    obs = np.zeros((1, d), np.float64)
-    for _ in range(50):
-        session.run(None, {"obs": obs})
+def median_time(call: Any, calls: int = 2000, warmup: int = 50) -> float:
+    """Median seconds of ``call()`` over ``calls`` timed calls after ``warmup`` untimed."""
+    for _ in range(warmup):
+        call()
     times = np.empty(calls)
     for i in range(calls):
         t = time.perf_counter()
-        session.run(None, {"obs": obs})
+        call()
         times[i] = time.perf_counter() - t
     return float(np.median(times))
+
+
+def latency(path: str | Path, calls: int = 2000) -> float:
+    """Median seconds of one decision at batch 1, onnxruntime on one thread."""
+    session = onnx_session(path)
+    obs = np.zeros((1, session.get_inputs()[0].shape[1]), np.float64)
+    return median_time(lambda: session.run(None, {"obs": obs}), calls)
 
 
 def main(argv: list[str] | None = None) -> int:

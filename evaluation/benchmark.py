@@ -278,25 +278,19 @@ def bench_decision(model: str = "pretrained:landing-ppo", calls: int = 2000
 
     import torch
 
-    from agents.export import CONTROL_PERIOD_S, export, latency, load_saved
+    from agents.export import CONTROL_PERIOD_S, export, latency, load_saved, median_time
     from agents.policies import read_metadata, resolve_model_path
 
     torch.set_num_threads(1)
     path = resolve_model_path(model)
     policy = load_saved(path, read_metadata(path), model)
     obs = np.zeros((1, policy.model.observation_space.shape[0]))
-    for _ in range(50):
-        policy.predict(obs)
-    times = np.empty(calls)
-    for i in range(calls):
-        t = time.perf_counter()
-        policy.predict(obs)
-        times[i] = time.perf_counter() - t
+    sb3_s = median_time(lambda: policy.predict(obs), calls)
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "policy.onnx"
         export(model, out, check=1000)
         onnx_s = latency(out, calls)
-    return {"model": model, "sb3_predict_us": float(np.median(times)) * 1e6,
+    return {"model": model, "sb3_predict_us": sb3_s * 1e6,
             "onnx_us": onnx_s * 1e6, "control_period_ms": CONTROL_PERIOD_S * 1e3}
 
 

@@ -350,6 +350,8 @@ def figures(result: dict[str, Any], out: Path, landing: bool) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from evaluation.figures import save_tight
+
     names = LANDING_SCORES if landing else TAKEOFF_SCORES
     written = []
     for part, entry in result["suites"].items():
@@ -370,11 +372,8 @@ def figures(result: dict[str, Any], out: Path, landing: bool) -> list[Path]:
             ax.set_title(names[k][1] + " (IQM)", fontsize=10)
             ax.grid(axis="x", alpha=0.3)
         fig.suptitle(part, fontsize=11)
-        fig.tight_layout()
-        path = out / f"intervals_{slug(part)}.png"
-        atomic_write(path, lambda fh, f=fig: f.savefig(fh, format="png", dpi=110), mode="wb")
+        written.append(save_tight(fig, out / f"intervals_{slug(part)}.png"))
         plt.close(fig)
-        written.append(path)
         if landing and all("profile" in entry[g] for g in groups):
             fig, ax = plt.subplots(figsize=(6.5, 4.2))
             for y, g in enumerate(groups):
@@ -386,12 +385,8 @@ def figures(result: dict[str, Any], out: Path, landing: bool) -> list[Path]:
             ax.set_title(f"{part}: performance profiles (a miss never counts)", fontsize=10)
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)
-            fig.tight_layout()
-            path = out / f"profile_{slug(part)}.png"
-            atomic_write(path, lambda fh, f=fig: f.savefig(fh, format="png", dpi=110),
-                         mode="wb")
+            written.append(save_tight(fig, out / f"profile_{slug(part)}.png"))
             plt.close(fig)
-            written.append(path)
     return written
 
 
