@@ -198,15 +198,18 @@ def read_metadata(path: Path) -> dict[str, Any]:
                              "'sac'")
     res = meta.get("residual")
     if res is not None:
-        if not isinstance(res, dict) or not set(res) <= {"base", "scale", "envelope"}:
+        if not isinstance(res, dict) or not set(res) <= {"base", "scale", "envelope",
+                                                         "approach"}:
             raise ModelFileError(f"{where}: residual = {res!r} must be an object with keys "
-                                 "base, scale and (optionally) envelope")
+                                 "base, scale and (optionally) envelope and approach")
         scale = res.get("scale")
         if not isinstance(res.get("base"), str) or isinstance(scale, bool) or \
                 not isinstance(scale, (int, float)) or not 0 < scale <= 2 or \
-                not isinstance(res.get("envelope", False), bool):
+                not isinstance(res.get("envelope", False), bool) or \
+                res.get("approach", "correction") not in ("correction", "learned"):
             raise ModelFileError(f"{where}: residual = {res!r}: base must be a string, scale "
-                                 "a number in (0, 2], envelope true or false")
+                                 "a number in (0, 2], envelope true or false, approach "
+                                 "'correction' or 'learned'")
     return meta
 
 
@@ -256,7 +259,8 @@ def make_policy(spec: str, task: Any, env_id: str) -> Any:
 
         return ResidualPolicy(make_base(res["base"], task, env_id), learned,
                               float(res["scale"]), name=spec,
-                              envelope=bool(res.get("envelope", False)))
+                              envelope=bool(res.get("envelope", False)),
+                              approach=res.get("approach", "correction"))
     if spec == "hindsight":
         raise PolicyError("policy 'hindsight' is not allowed here: it searches each episode "
                           "anew (agents.hindsight.run_hindsight), a policy of "
@@ -266,6 +270,48 @@ def make_policy(spec: str, task: Any, env_id: str) -> Any:
     raise PolicyError(f"policy {spec!r} is not allowed for {env_id}: choose a baseline "
                       f"{list(allowed)}, a saved model '.zip', 'pretrained:NAME' or an exported "
                       f"'onnx:FILE'.{extra}")
+
+
+def observation_config(spec: Any, env_id: str, config: dict[str, Any] | None
+                       ) -> dict[str, Any] | None:
+    """The task ``config`` that gives the learned policy ``spec`` the observation it was made on.
+
+    A Landing-v1 model trained with ``observation.telemetry_history = k`` maps ``17 + 5 k``
+    observations, with ``observation.guidance`` 4 more; its width (the ``.json``'s
+    ``observation_shape``, an ONNX file's ``obs_dim``) sets both in the evaluation's task.
+    Baselines and other tasks: ``config`` as it is. A ``config`` that sets them otherwise
+    raises :class:`PolicyError`.
+    """
+    from envs.landing import observation_of_width
+    from envs.registry import LANDING_V1
+
+    if env_id != LANDING_V1 or not isinstance(spec, str) or not (
+            spec.endswith(".zip") or spec.startswith(("pretrained:", "onnx:"))):
+        return config
+    if spec.startswith("onnx:"):
+        path = Path(spec.split(":", 1)[1])
+        if not path.is_file():
+            raise PolicyError(f"ONNX policy file {str(path)!r} does not exist")
+        width = onnx_metadata(onnx_session(path), path).get("obs_dim")
+    else:
+        path = resolve_model_path(spec)
+        if not path.is_file():
+            raise PolicyError(f"policy model file {str(path)!r} does not exist")
+        width = (read_metadata(path).get("observation_shape") or [None])[0]
+    if not isinstance(width, int):
+        return config
+    want = observation_of_width(width)
+    obs = dict((config or {}).get("observation") or {})
+    have = {"telemetry_history": obs.get("telemetry_history", 0),
+            "guidance": obs.get("guidance", False)}
+    if have == want:
+        return config
+    clash = [k for k in want if k in obs and obs[k] != want[k]]
+    if clash:
+        raise PolicyError(f"policy {spec!r} maps {width} observations (observation."
+                          f"{clash[0]} = {want[clash[0]]}); the task config sets observation."
+                          f"{clash[0]} = {obs[clash[0]]}")
+    return {**(config or {}), "observation": {**obs, **want}}
 
 
 def make_base(spec: str, task: Any, env_id: str) -> Any:

@@ -7,6 +7,13 @@ to the environment is
 
     ``a = clip(a_base(obs) + scale * clip(a_learned(obs), -1, 1), -1, 1)``.
 
+With ``approach="learned"`` (and ``envelope=True``, which it needs) the base's approach
+command is not used: before capture the learned action is the whole command (``scale`` 1),
+within the base's envelope; after capture the base's braking command drives the cart. This
+is the "from scratch" learner of issue 22: it must find, place and match the UAV alone,
+and a separate, fixed braking program (the baselines' hold-until-latched, then brake
+within the track) lands it, as an automatic rollout brake does on a runway.
+
 With ``envelope=True`` the clip is to the base's own envelope for that step instead of the
 whole action box (``LandingController.envelope``): for ``intercept`` the speeds from which
 the cart can still stop before either track end, and after capture none (the base brakes
@@ -33,11 +40,29 @@ import numpy as np
 STATE_PREFIX = "residual."
 
 
+APPROACHES = ("correction", "learned")
+
+
+def check_approach(approach: str, scale: float, envelope: bool) -> None:
+    """``approach`` (:data:`APPROACHES`) with its scale and envelope, or ``ValueError``."""
+    if approach not in APPROACHES:
+        raise ValueError(f"residual.approach = {approach!r} is not allowed: choose "
+                         f"{list(APPROACHES)}")
+    if approach == "learned" and (scale != 1.0 or not envelope):
+        raise ValueError(f"residual.approach = 'learned' needs residual.scale = 1 and "
+                         f"residual.envelope = true (the base brakes after capture), not "
+                         f"scale = {scale}, envelope = {envelope}")
+
+
 def combine(base_action: np.ndarray, learned_action: np.ndarray, scale: float,
-            lo: Any = -1.0, hi: Any = 1.0) -> np.ndarray:
-    """Baseline action plus the bounded learned correction, within ``[lo, hi]``."""
-    a = np.asarray(base_action, np.float64) + scale * np.clip(
-        np.asarray(learned_action, np.float64), -1.0, 1.0)
+            lo: Any = -1.0, hi: Any = 1.0, approach: str = "correction") -> np.ndarray:
+    """Baseline action plus the bounded learned correction, within ``[lo, hi]``.
+
+    ``approach="learned"``: the learned action alone, within ``[lo, hi]``.
+    """
+    a = scale * np.clip(np.asarray(learned_action, np.float64), -1.0, 1.0)
+    if approach == "correction":
+        a = np.asarray(base_action, np.float64) + a
     return np.clip(np.clip(a, lo, hi), -1.0, 1.0).astype(np.float32)
 
 
@@ -57,11 +82,14 @@ def _sb3_wrapper() -> type:
         ``base``: the baseline policy on ``venv``'s task (``agents.policies.make_base``).
         """
 
-        def __init__(self, venv: Any, base: Any, scale: float, envelope: bool = False):
+        def __init__(self, venv: Any, base: Any, scale: float, envelope: bool = False,
+                     approach: str = "correction"):
             super().__init__(venv)
             if not 0.0 < scale <= 2.0:
                 raise ValueError(f"residual.scale = {scale} is not allowed: must be in (0, 2]")
+            check_approach(approach, scale, envelope)
             self.scale, self.envelope = float(scale), bool(envelope)
+            self.approach = approach
             self.base = base
             self.base_action = np.zeros((venv.num_envs, *venv.action_space.shape), np.float32)
 
@@ -78,7 +106,8 @@ def _sb3_wrapper() -> type:
 
         def step_async(self, actions: np.ndarray) -> None:
             self.venv.step_async(combine(self.base_action, actions, self.scale,
-                                         *base_envelope(self.base, self.envelope)))
+                                         *base_envelope(self.base, self.envelope),
+                                         approach=self.approach))
 
         def step_wait(self) -> Any:
             obs, rew, done, infos = self.venv.step_wait()
@@ -104,12 +133,12 @@ def _sb3_wrapper() -> type:
 
 
 def ResidualVecEnv(venv: Any, base: Any, scale: float,  # noqa: N802
-                   envelope: bool = False) -> Any:
+                   envelope: bool = False, approach: str = "correction") -> Any:
     """The residual wrapper over a maglaunch SB3 face (SB3 imported lazily).
 
     ``base``: the baseline policy on ``venv``'s task (``agents.policies.make_base``).
     """
-    return _sb3_wrapper()(venv, base, scale, envelope)
+    return _sb3_wrapper()(venv, base, scale, envelope, approach)
 
 
 class ResidualPolicy:
@@ -118,9 +147,10 @@ class ResidualPolicy:
     needs: tuple[str, ...] = ()
 
     def __init__(self, base: Any, learned: Any, scale: float, name: str | None = None,
-                 envelope: bool = False):
+                 envelope: bool = False, approach: str = "correction"):
+        check_approach(approach, float(scale), bool(envelope))
         self.base, self.learned, self.scale = base, learned, float(scale)
-        self.envelope = bool(envelope)
+        self.envelope, self.approach = bool(envelope), approach
         self.name = name or getattr(learned, "name", "residual")
 
     def reset(self, idx: Any, info: dict[str, np.ndarray] | None = None) -> None:
@@ -134,4 +164,4 @@ class ResidualPolicy:
         a_learned, _ = self.learned.predict(observation, episode_start=episode_start,
                                             deterministic=deterministic)
         return combine(a_base, a_learned, self.scale,
-                       *base_envelope(self.base, self.envelope)), None
+                       *base_envelope(self.base, self.envelope), approach=self.approach), None

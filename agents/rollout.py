@@ -49,9 +49,11 @@ def run_landing(spec: Any, suite: str, episodes: int, seed: int,
     return :func:`history_of` the recorded episodes. ``version``: the landing world,
     ``"v0"`` or ``"v1"``.
     """
-    from agents.policies import make_policy
+    from agents.policies import make_policy, observation_config
+    from envs.landing import ENV_IDS as LANDING_ENV_IDS
     from envs.landing import LandingTask, speed_action
 
+    config = observation_config(spec, LANDING_ENV_IDS[version], config)
     probe = LandingTask(1, suite, config, version=version)
     k = len(probe.scenarios)
     n = k * episodes

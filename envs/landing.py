@@ -73,6 +73,23 @@ OBS_SCALE = np.array([30.0, 0.1, 10.0, 10.0, 1.0, 5.0, 0.1, 1.0, 5.0, 0.1, 20.0,
 OBS_NAMES_V1 = (*OBS_NAMES, "telemetry_age_s", "latched")
 OBS_OFFSET_V1 = np.append(OBS_OFFSET, [0.0, 0.0])
 OBS_SCALE_V1 = np.append(OBS_SCALE, [0.1, 1.0])
+#: ``observation.telemetry_history`` (Landing-v1): per older sample held before the current
+#: one (newest first), its along-track position, height, along-track and vertical speed less
+#: the current sample's (the older sample minus the newest, track frame, height and climb up)
+#: and its age; rows 17.. of the observation, ``hist{j}_...`` for j = 1..k
+HISTORY_ROWS = ("dx_m", "dh_m", "dvx_mps", "dvh_mps", "age_s")
+HISTORY_SCALE = np.array([10.0, 1.0, 1.0, 1.0, 0.1])
+#: ``observation.guidance`` (Landing-v1): guidance quantities computed from the observation
+#: the cart sees (rows 0-16, after its sensor noise and delay), appended last: the time to
+#: go ``t = min(h / max(-climb, 0.5 m/s), 10 s)`` from P's height and climb rate relative to
+#: the platform, the predicted along-track miss ``x_P + v_rel t`` if the cart holds its
+#: speed, the speed change that closes it in the time left ``miss / max(t, 0.5 s)``, and the
+#: UAV's ground speed along the track ``v_cart + v_rel`` (the reward's shaping uses the
+#: same ``t`` and miss). Functions of the observation, no controller: what a from-scratch
+#: learner's network would otherwise have to divide out itself.
+GUIDANCE_NAMES = ("time_to_go_s", "predicted_miss_m", "closing_speed_mps", "uav_ground_speed_mps")
+GUIDANCE_OFFSET = np.array([0.0, 0.0, 0.0, 21.0])
+GUIDANCE_SCALE = np.array([10.0, 30.0, 10.0, 5.0])
 #: the UAV's quantities the telemetry link reports (observations 0-9 use them)
 UAV_SAMPLE = ("p_x_m", "p_y_m", "p_z_m", "v_x_mps", "v_y_mps", "v_z_mps", "pitch_rad",
               "pitch_rate_radps", "airspeed_mps", "alpha_rad")
@@ -124,6 +141,8 @@ class RewardConfig:
     box_contact: float = field_range(0.0, 1e4)
     success: float = field_range(0.0, 1e4)
     failure: float = field_range(0.0, 1e4)
+    miss_per_m: float = field_range(0.0, 1e3)
+    touchdown_speed_per_mps: float = field_range(0.0, 1e3)
 
 
 @dataclass(frozen=True)
@@ -132,6 +151,8 @@ class ObservationConfig:
 
     clip: float = field_range(1.0, 1e6)
     noise_std: dict[str, float]
+    telemetry_history: int = field_range(0, 16)
+    guidance: bool
 
     def __post_init__(self) -> None:
         bad = [k for k in self.noise_std if k not in OBS_NAMES]
@@ -305,9 +326,20 @@ class LandingTask(Task):
         self.ki = np.full(n, cfg.control.ki_Npm)
         self.gust = np.zeros((5, n))
         self._gusting = False
-        self.obs_names = OBS_NAMES if version == "v0" else OBS_NAMES_V1
-        self._obs_offset = OBS_OFFSET if version == "v0" else OBS_OFFSET_V1
-        self._obs_scale = OBS_SCALE if version == "v0" else OBS_SCALE_V1
+        k_hist = cfg.observation.telemetry_history
+        if k_hist and version == "v0":
+            raise ConfigError(f"observation.telemetry_history = {k_hist} is not allowed in "
+                              f"{ENV_IDS['v0']}: it has no telemetry link (0 only)")
+        self.guidance = cfg.observation.guidance
+        if self.guidance and version == "v0":
+            raise ConfigError(f"observation.guidance = true is not allowed in {ENV_IDS['v0']}: "
+                              "a Landing-v1 option (false only)")
+        self.obs_names = OBS_NAMES if version == "v0" else (
+            *OBS_NAMES_V1, *history_names(k_hist))
+        self._obs_offset = OBS_OFFSET if version == "v0" else np.append(
+            OBS_OFFSET_V1, np.zeros(k_hist * len(HISTORY_ROWS)))
+        self._obs_scale = OBS_SCALE if version == "v0" else np.append(
+            OBS_SCALE_V1, np.tile(HISTORY_SCALE, k_hist))
         self.autopilot: Autopilot | None = None
         self.telemetry: Any = None
         if version == "v1":
@@ -316,11 +348,14 @@ class LandingTask(Task):
 
             m = self.sim.model
             self.autopilot = Autopilot(n, platform_altitude_m(m), m.contact_rel, m.m_b, m.g)
-            self.telemetry = Telemetry(n, len(UAV_SAMPLE), self.dt)
+            self.telemetry = Telemetry(n, len(UAV_SAMPLE), self.dt, history=k_hist)
             self._obs_hist = np.zeros((max_delay + 1, n, len(self.obs_names)))
-            noise = np.append(noise, np.zeros(len(OBS_NAMES_V1) - len(OBS_NAMES)))
+            noise = np.append(noise, np.zeros(len(self.obs_names) - len(OBS_NAMES)))
             self._noise_scaled = noise / self._obs_scale
         clip = cfg.observation.clip
+        self._n_raw = len(self.obs_names)  # the rows the delay line carries
+        if self.guidance:
+            self.obs_names = (*self.obs_names, *GUIDANCE_NAMES)
         self.single_observation_space = spaces.Box(-clip, clip, (len(self.obs_names),),
                                                    np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
@@ -424,7 +459,7 @@ class LandingTask(Task):
         self.phi[:, idx] = np.stack(self._potentials(raw, np.ones(k, dtype=bool)))
         obs = self._noisy(raw, idx)
         self._obs_hist[:, idx] = obs  # fill the delay line with the first observation
-        return self._delayed(obs, idx)
+        return self._guided(self._delayed(obs, idx))
 
     def _draw_plant(self, idx: np.ndarray, pick: np.ndarray, keys: np.ndarray
                     ) -> dict[str, np.ndarray]:
@@ -567,7 +602,7 @@ class LandingTask(Task):
             self.recorder.sample(force, a, wind)
         reward, terminated, truncated, terms, raw = self._settle(force, v_before)
         self.last_reward_terms = terms
-        obs = self._delayed(self._noisy(raw, slice(None)), slice(None))
+        obs = self._guided(self._delayed(self._noisy(raw, slice(None)), slice(None)))
         return obs, reward, terminated, truncated, {"reward_terms": terms}
 
     def _settle(self, force: np.ndarray, v_before: np.ndarray) -> tuple[Any, ...]:
@@ -587,10 +622,13 @@ class LandingTask(Task):
                       float(cfg.box_contact_ends == "before_capture"), cfg.success_speed_mps,
                       cfg.time_limit_s, cfg.upright_limit_rad, cfg.control.force_limit_N,
                       w.gamma, w.force, w.peak_force, w.effort, w.time, w.capture, w.box_contact,
-                      w.success, w.failure, w.align_position, w.align_speed, w.align_height_m])
+                      w.success, w.failure, w.align_position, w.align_speed, w.align_height_m,
+                      w.miss_per_m, w.touchdown_speed_per_mps])
         force = np.ascontiguousarray(force, dtype=float)
         _settle_kernel(sim.state, sim.kernel_rows(), raw, force, v_before, sim.phase,
-                       sim.modes.latched, ev.miss_time_s, ev.box_contact_time_s,
+                       sim.modes.latched, ev.miss_time_s,
+                       np.ascontiguousarray(ev.crossing_point_s[0]),
+                       np.ascontiguousarray(ev.touchdown_velocity_s[0]), ev.box_contact_time_s,
                        ev.touchdown_time_s, ev.crash_time_s, ev.peak_reaction_force_N,
                        ev.step_peak_reaction_force_N, self.steps, c, self.energy,
                        self.max_track, self.max_cart_pitch, self.failure, self.caught,
@@ -653,18 +691,42 @@ class LandingTask(Task):
             uav = (tel.held if idx is None else tel.held[idx]).T
             age = tel.age_s if idx is None else tel.age_s[idx]
         pick = slice(None) if idx is None else idx
-        out = np.empty((len(self.obs_names), y.shape[1]))
+        out = np.empty((self._n_raw, y.shape[1]))
+        n_base = self._n_raw if self.telemetry is None else len(OBS_NAMES_V1)
         kernel.landing_obs(y, rows, np.ascontiguousarray(uav), sim.phase[pick],
-                           sim.modes.latched[pick], age, float(self.cfg.track.end_x), out)
+                           sim.modes.latched[pick], age, float(self.cfg.track.end_x),
+                           out[:n_base])
+        if n_base < out.shape[0]:  # observation.telemetry_history: the older samples
+            if true:
+                out[n_base:] = 0.0
+            else:
+                self._history_rows(pick, uav, out[n_base:])
         return out
+
+    def _history_rows(self, pick: Any, uav: np.ndarray, out: np.ndarray) -> None:
+        """:data:`HISTORY_ROWS` of the samples held before the current one, into ``out``.
+
+        ``true`` observations (the oracle's) have no link: their history is the current
+        sample's, differences 0 and age 0.
+        """
+        tel = self.telemetry
+        prev = tel.prev[pick]  # (k, hist, 10)
+        rows = out.reshape(tel.history, len(HISTORY_ROWS), -1)
+        rows[:, 0] = prev[:, :, 0].T - uav[0]
+        rows[:, 1] = -(prev[:, :, 2].T - uav[2])
+        rows[:, 2] = prev[:, :, 3].T - uav[3]
+        rows[:, 3] = -(prev[:, :, 5].T - uav[5])
+        rows[:, 4] = tel.prev_age_s[pick].T
 
     def _noisy(self, raw: np.ndarray, idx: Any) -> np.ndarray:
         """Scaled observation ``(k, 15)`` with sensor noise where the scenario turns it on."""
         obs = ((raw - self._obs_offset[:, None]) / self._obs_scale[:, None]).T
         noisy = self.noisy[idx]
-        if np.any(noisy):
-            z = self.noise.normal(len(self.obs_names), idx).T
-            obs = obs + np.where(noisy[:, None], z * self._noise_scaled, 0.0)
+        if np.any(noisy):  # rows 0-16 (v0: 0-14) only: the history has the link's own noise
+            rows = len(OBS_NAMES) if self.version == "v0" else len(OBS_NAMES_V1)
+            z = self.noise.normal(rows, idx).T
+            noise = np.where(noisy[:, None], z * self._noise_scaled[:rows], 0.0)
+            obs[:, :rows] += noise
         clip = self.cfg.observation.clip
         return np.clip(obs, -clip, clip)
 
@@ -682,6 +744,12 @@ class LandingTask(Task):
         else:
             out = obs  # right after a reset the line holds the first observation only
         return out.astype(np.float32)
+
+    def _guided(self, obs: np.ndarray) -> np.ndarray:
+        """``obs`` with :data:`GUIDANCE_NAMES` appended where ``observation.guidance`` is on."""
+        if not self.guidance:
+            return obs
+        return np.concatenate([obs, guidance_rows(obs, self.cfg.observation.clip)], axis=1)
 
     # ---- privileged information (baselines that need it) -----------------------------------
     def reset_info(self, idx: Any) -> dict[str, np.ndarray]:
@@ -859,16 +927,20 @@ _QS, _QB = CART_QUAT.start, UAV_QUAT.start  # the cart's and the UAV's quaternio
 
 
 @jit
-def _settle_kernel(y, P, raw, force, v_before, phase, latched, miss_t, box_t, td_t, crash_t,
-                   peak, step_peak, steps, c, energy, max_track, max_cart_pitch, failure, caught,
-                   succeeded, prev_peak, phi, ret, task_ret, slide0, slide, max_tilt, terms,
-                   out):
+def _settle_kernel(y, P, raw, force, v_before, phase, latched, miss_t, cross_x, td_vx, box_t,
+                   td_t,
+                   crash_t, peak, step_peak, steps, c, energy, max_track, max_cart_pitch,
+                   failure, caught, succeeded, prev_peak, phi, ret, task_ret, slide0, slide,
+                   max_tilt, terms, out):
     """``LandingTask._settle`` per copy: bookkeeping, termination, reward (its arithmetic).
 
     ``c``: dt, track end, track begin, structural limit, v1 (0/1), box contact ends only
     before capture (0/1), success speed, time limit, upright limit, force limit, then the
     reward weights gamma, force, peak_force, effort, time, capture, box_contact, success,
-    failure, align_position, align_speed, align_height_m. ``out``: reward, terminated,
+    failure, align_position, align_speed, align_height_m, miss_per_m, touchdown_speed_per_mps;
+    ``cross_x``: where P crossed the platform plane, along the platform from its centre;
+    ``td_vx``: the UAV's along-track speed over the cart's at touchdown. ``out``: reward,
+    terminated,
     truncated (0/1); ``terms`` ``(10, N)`` in :data:`REWARD_TERMS` order.
     """
     dt, end_x, begin_x, limit, v1, before_capture = c[0], c[1], c[2], c[3], c[4], c[5]
@@ -876,6 +948,7 @@ def _settle_kernel(y, P, raw, force, v_before, phase, latched, miss_t, box_t, td
     gamma, w_force, w_peak, w_effort, w_time, w_capture = c[10], c[11], c[12], c[13], c[14], c[15]
     w_box, w_success, w_failure, w_pos, w_speed, w_height = (c[16], c[17], c[18], c[19], c[20],
                                                              c[21])
+    w_miss, w_td = c[22], c[23]
     for i in range(y.shape[1]):
         p = P[i]
         energy[i] += abs(force[i]) * 0.5 * abs(v_before[i] + y[CART_VX, i]) * dt
@@ -950,9 +1023,13 @@ def _settle_kernel(y, P, raw, force, v_before, phase, latched, miss_t, box_t, td
         terms[4, i] = -w_effort * dt * (force[i] / f_limit) ** 2
         terms[5, i] = -w_time * dt
         terms[6, i] = w_capture if new_catch else 0.0
+        if new_catch and w_td != 0.0:  # a catch graded by its along-track speed mismatch
+            terms[6, i] -= w_td * min(abs(td_vx[i]), 10.0)
         terms[7, i] = -w_box if new_fail and is_box else 0.0
         terms[8, i] = w_success if success else 0.0
         terms[9, i] = -w_failure if new_fail and not is_box else 0.0
+        if new_fail and fail == _MISSED and w_miss != 0.0:  # graded by how far it missed
+            terms[9, i] -= w_miss * min(abs(cross_x[i]), 50.0)
         prev_peak[i] = peak[i]
         phi[0, i], phi[1, i] = phi_p, phi_v
         reward = 0.0
@@ -965,19 +1042,64 @@ def _settle_kernel(y, P, raw, force, v_before, phase, latched, miss_t, box_t, td
         out[2, i] = 1.0 if truncated else 0.0
 
 
-def decode(obs: np.ndarray) -> dict[str, np.ndarray]:
-    """Physical values of observations (Landing-v0's 15 or Landing-v1's 16 entries).
+def history_names(k: int) -> tuple[str, ...]:
+    """The names of ``observation.telemetry_history = k``'s rows (17..)."""
+    return tuple(f"hist{j}_{row}" for j in range(1, k + 1) for row in HISTORY_ROWS)
 
-    Names: :data:`OBS_NAMES` or :data:`OBS_NAMES_V1`.
+
+def guidance_rows(obs: np.ndarray, clip: float) -> np.ndarray:
+    """:data:`GUIDANCE_NAMES` of Landing-v1 observations ``(k, 17 + ...)``, scaled, float32."""
+    o = decode(np.asarray(obs)[:, :len(OBS_NAMES_V1)])
+    h = np.maximum(o["rel_z_m"], 0.0)
+    t_go = np.minimum(h / np.maximum(-o["rel_vz_mps"], 0.5), 10.0)
+    miss = o["rel_x_m"] + o["rel_vx_mps"] * t_go
+    raw = np.stack([t_go, miss, miss / np.maximum(t_go, 0.5),
+                    o["cart_speed_mps"] + o["rel_vx_mps"]], axis=1)
+    return np.clip((raw - GUIDANCE_OFFSET) / GUIDANCE_SCALE, -clip, clip).astype(np.float32)
+
+
+def observation_of_width(width: int) -> dict[str, Any]:
+    """The ``observation`` options (``telemetry_history``, ``guidance``) of ``width`` entries."""
+    return {"telemetry_history": history_of_width(width),
+            "guidance": (width - len(OBS_NAMES_V1)) % len(HISTORY_ROWS) == len(GUIDANCE_NAMES)}
+
+
+def history_of_width(width: int) -> int:
+    """``observation.telemetry_history`` of a Landing-v1 observation of ``width`` entries."""
+    n_v1 = len(OBS_NAMES_V1)
+    if width >= n_v1 and (width - n_v1) % len(HISTORY_ROWS) == len(GUIDANCE_NAMES):
+        width -= len(GUIDANCE_NAMES)  # observation.guidance's rows (4: never a history's 5)
+    if width < n_v1 or (width - n_v1) % len(HISTORY_ROWS):
+        raise ValueError(f"observation of {width} entries is not allowed for Landing-v1: "
+                         f"{n_v1} plus {len(HISTORY_ROWS)} per sample of "
+                         "observation.telemetry_history")
+    return (width - n_v1) // len(HISTORY_ROWS)
+
+
+def decode(obs: np.ndarray) -> dict[str, np.ndarray]:
+    """Physical values of observations (Landing-v0's 15 or Landing-v1's 17 entries).
+
+    Names: :data:`OBS_NAMES` or :data:`OBS_NAMES_V1`, and with
+    ``observation.telemetry_history = k`` (``17 + 5 k`` entries) :func:`history_names`.
     """
     obs = np.asarray(obs, dtype=np.float64)
-    if obs.shape[-1] == len(OBS_NAMES_V1):
-        names, scale, offset = OBS_NAMES_V1, OBS_SCALE_V1, OBS_OFFSET_V1
-    elif obs.shape[-1] == len(OBS_NAMES):
+    width = obs.shape[-1]
+    if width == len(OBS_NAMES):
         names, scale, offset = OBS_NAMES, OBS_SCALE, OBS_OFFSET
     else:
-        raise ValueError(f"observation of {obs.shape[-1]} entries is not allowed: Landing-v0 "
-                         f"has {len(OBS_NAMES)}, Landing-v1 {len(OBS_NAMES_V1)}")
+        try:
+            k = history_of_width(width)
+        except ValueError:
+            raise ValueError(f"observation of {width} entries is not allowed: Landing-v0 has "
+                             f"{len(OBS_NAMES)}, Landing-v1 {len(OBS_NAMES_V1)} (plus "
+                             f"{len(HISTORY_ROWS)} per sample of "
+                             "observation.telemetry_history)") from None
+        names = (*OBS_NAMES_V1, *history_names(k))
+        scale = np.append(OBS_SCALE_V1, np.tile(HISTORY_SCALE, k))
+        offset = np.append(OBS_OFFSET_V1, np.zeros(k * len(HISTORY_ROWS)))
+        if len(names) < width:
+            names = (*names, *GUIDANCE_NAMES)
+            scale, offset = np.append(scale, GUIDANCE_SCALE), np.append(offset, GUIDANCE_OFFSET)
     raw = obs * scale + offset
     return {name: raw[..., i] for i, name in enumerate(names)}
 
@@ -1061,11 +1183,16 @@ class LandingEnv(SingleEnv):
       limit; over an episode it sums to ``-w peak / limit``: the peak weighted most;
     - ``effort``: ``-w (force / force limit)^2``: motor effort;
     - ``time``: ``-w`` per second;
-    - ``capture`` (+w): once, at first contact inside the platform: the UAV is caught;
+    - ``capture`` (+w): once, at first contact inside the platform: the UAV is caught; less
+      ``touchdown_speed_per_mps`` per m/s of the UAV's along-track speed over the cart's at
+      that moment (capped at 10 m/s; default 0): a catch graded by its speed match;
     - ``box_contact`` (-w): once, when a support box touches the rails (after capture this
       is usually a sink rate no cart motion can absorb, so it weighs little);
     - ``success`` (+w): once, at rest with the UAV aboard and no failure;
-    - ``failure`` (-w): once, at any other failure.
+    - ``failure`` (-w): once, at any other failure; a missed platform costs ``miss_per_m``
+      more per metre of P's along-track crossing offset from the platform centre (capped at
+      50 m; default 0): a graded miss, so that a near miss is worth more than a far one
+      (the shaping's potential is zero at the end, so without it every miss weighs the same).
 
     The shaping leaves the *discounted* objective's optimum unchanged, but its undiscounted
     sum is ``-phi(s_0)`` plus ``(1 - gamma) |phi|`` for every step spent misaligned: long,

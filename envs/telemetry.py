@@ -54,6 +54,14 @@ when the copy takes a sample, so copy ``i`` of a batch draws exactly what it dra
 and a batch gives bit for bit the outputs of its copies run one by one. All the state
 (stream keys and counters included) is declared in ``STATE`` (``envs.physics.stateful``),
 so a checkpoint continues exactly. A step runs as one compiled loop over copies.
+
+``history`` (``>= 0``, default 0): the link also keeps the ``history`` samples held before
+the current one, newest first (:attr:`Telemetry.prev`, their taking steps
+:attr:`Telemetry.prev_step`): when an arrival replaces the held sample, the one it replaces
+moves to the front. Right after a reset every slot holds the first sample (taken at 0).
+A learner that needs the link's recent past reads it there (``observation.
+telemetry_history`` of Landing-v1) rather than from a stack of control steps, in which a
+12.5 Hz link repeats each sample four times.
 """
 
 from __future__ import annotations
@@ -113,10 +121,11 @@ class Telemetry(Stateful):
 
     STATE = ("rate_hz", "latency_s", "delay_steps", "dropout", "noise_std", "started", "steps",
              "held", "held_step", "buf_value", "buf_taken", "buf_arrive", "n_kept", "n_taken",
-             "n_lost", "noise_keys", "noise_counters", "drop_keys", "drop_counters")
+             "n_lost", "noise_keys", "noise_counters", "drop_keys", "drop_counters", "prev",
+             "prev_step")
 
     def __init__(self, n: int, m: int, dt: float, max_latency_s: float = 0.5,
-                 min_rate_hz: float = 1.0):
+                 min_rate_hz: float = 1.0, history: int = 0):
         if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
             raise ValueError(f"n = {n!r} is not allowed: must be a non-negative integer")
         if isinstance(m, bool) or not isinstance(m, int | np.integer) or m < 1:
@@ -131,6 +140,9 @@ class Telemetry(Stateful):
                 and 0 < min_rate_hz <= 1.0 / dt + TOL_S):
             raise ValueError(f"min_rate_hz = {min_rate_hz!r} is not allowed: must be in "
                              f"(0, 1/dt = {1.0 / dt:g}] Hz")
+        if isinstance(history, bool) or not isinstance(history, int | np.integer) or history < 0:
+            raise ValueError(f"history = {history!r} is not allowed: must be a non-negative "
+                             "integer")
         self.n, self.m, self.dt = int(n), int(m), float(dt)
         self.max_latency_s, self.min_rate_hz = float(max_latency_s), float(min_rate_hz)
         self.max_rate_hz = 1.0 / self.dt
@@ -158,6 +170,10 @@ class Telemetry(Stateful):
         self.noise_counters = np.zeros(n, dtype=np.uint64)
         self.drop_keys = np.zeros(n, dtype=np.uint64)
         self.drop_counters = np.zeros(n, dtype=np.uint64)
+        # the samples held before the current one, newest first, and their taking steps
+        self.history = int(history)
+        self.prev = np.zeros((n, self.history, m))
+        self.prev_step = np.zeros((n, self.history), dtype=np.int64)
 
     def delay_steps_for(self, latency_s: Any) -> Any:
         """Whole control steps from taking a sample to its arrival: ``ceil((L - 1e-9)/dt)``."""
@@ -253,6 +269,8 @@ class Telemetry(Stateful):
         self._store(idx, value)
         self.held[idx] = value
         self.held_step[idx] = 0
+        self.prev[idx] = value[:, None, :]
+        self.prev_step[idx] = 0
         return value.copy()
 
     def step(self, sample: np.ndarray) -> np.ndarray:
@@ -269,7 +287,8 @@ class Telemetry(Stateful):
         R.run(_step, true, self.dt, self.rate_hz, self.steps, self.noise_keys,
               self.noise_counters, self.noise_std, self.n_taken, self.drop_keys,
               self.drop_counters, self.dropout, self.n_lost, self.n_kept, self.buf_value,
-              self.buf_taken, self.buf_arrive, self.delay_steps, self.held, self.held_step)
+              self.buf_taken, self.buf_arrive, self.delay_steps, self.held, self.held_step,
+              self.prev, self.prev_step)
         return self.held.copy()
 
     def _take(self, idx: np.ndarray, true: np.ndarray) -> np.ndarray:
@@ -295,6 +314,11 @@ class Telemetry(Stateful):
         return (self.steps - self.held_step) * self.dt
 
     @property
+    def prev_age_s(self) -> np.ndarray:
+        """``(n, history)`` ages of the samples held before the current one [s]."""
+        return (self.steps[:, None] - self.prev_step) * self.dt
+
+    @property
     def time_s(self) -> np.ndarray:
         """``(n,)`` each copy's time since its reset [s]."""
         return self.steps * self.dt
@@ -303,7 +327,7 @@ class Telemetry(Stateful):
 @R.jit
 def _step(true, dt, rate, steps, noise_keys, noise_counters, noise_std, n_taken, drop_keys,
           drop_counters, dropout, n_lost, n_kept, buf_value, buf_taken, buf_arrive,
-          delay_steps, held, held_step):
+          delay_steps, held, held_step, prev, prev_step):
     """:meth:`Telemetry.step` of every copy (the module docstring's rules, its draws)."""
     n, m = true.shape
     depth = buf_taken.shape[1]
@@ -335,6 +359,10 @@ def _step(true, dt, rate, steps, noise_keys, noise_counters, noise_std, n_taken,
             if c > best:
                 best, slot = c, j
         if best > held_step[i]:
+            for h in range(prev.shape[1] - 1, -1, -1):  # the held sample moves to the front
+                for j in range(m):
+                    prev[i, h, j] = prev[i, h - 1, j] if h > 0 else held[i, j]
+                prev_step[i, h] = prev_step[i, h - 1] if h > 0 else held_step[i]
             for j in range(m):
                 held[i, j] = buf_value[i, slot, j]
             held_step[i] = best

@@ -78,12 +78,24 @@ class ResidualSection:
     The action sent to the environment is ``clip(base + scale * learned, -1, 1)``
     (``agents.residual``); ``scale`` is the largest correction in action units.
     ``envelope: true`` clips it to the base's envelope instead: for ``intercept`` within the
-    track's braking limits, and no correction after capture.
+    track's braking limits, and no correction after capture. ``approach: learned`` (with
+    ``scale: 1`` and ``envelope: true``): the learner commands the whole approach alone and
+    the base only brakes after capture (the from-scratch configs).
     """
 
     base: str | None = None
     scale: float = field_range(1e-3, 2.0, default=0.2)
     envelope: bool = False
+    approach: Literal["correction", "learned"] = "correction"
+
+    def __post_init__(self) -> None:
+        if self.approach == "learned":
+            from agents.residual import check_approach
+
+            try:
+                check_approach(self.approach, self.scale, self.envelope)
+            except ValueError as e:
+                raise ConfigError(str(e)) from None
 
 
 @dataclass(frozen=True)

@@ -62,7 +62,8 @@ def build_env(cfg: TrainConfig, num_envs: int | None = None) -> Any:
         from agents.residual import ResidualVecEnv
 
         base = ResidualVecEnv(base, make_base(str(cfg.residual.base), base.task, cfg.env.id),
-                              cfg.residual.scale, cfg.residual.envelope)
+                              cfg.residual.scale, cfg.residual.envelope,
+                              cfg.residual.approach)
     gamma = float(cfg.algo_kwargs.get("gamma", 0.99))
     shaping = getattr(getattr(task.cfg, "reward", None), "gamma", None)
     if shaping is not None and shaping != gamma:
@@ -119,7 +120,8 @@ def build_model(cfg: TrainConfig, venv: Any, tb_dir: Path | None) -> Any:
         from stable_baselines3.common.logger import Logger
 
         model.set_logger(Logger(folder=None, output_formats=[]))
-    if cfg.residual.base is not None:  # start exactly at the base: a zero correction
+    if cfg.residual.base is not None and cfg.residual.approach == "correction":
+        # start exactly at the base: a zero correction
         head = model.policy.actor.mu if cfg.algo == "sac" else model.policy.action_net
         with torch.no_grad():
             head.weight.zero_()
@@ -198,6 +200,8 @@ def save_policy(model: Any, venv: Any, cfg: TrainConfig, path: Path) -> None:
     if cfg.residual.base is not None:
         meta["residual"] = {"base": cfg.residual.base, "scale": cfg.residual.scale,
                             "envelope": cfg.residual.envelope}
+        if cfg.residual.approach != "correction":
+            meta["residual"]["approach"] = cfg.residual.approach
     _write_text(path.with_suffix(".json"), json.dumps(meta, indent=2) + "\n")
 
 
@@ -267,7 +271,8 @@ def evaluate_model(model: Any, venv: Any, cfg: TrainConfig) -> dict[str, float]:
             def policy(task: Any) -> Any:  # built on the evaluation's own task
                 base = make_base(str(cfg.residual.base), task, cfg.env.id)
                 return ResidualPolicy(base, learned, cfg.residual.scale, name="current",
-                                      envelope=cfg.residual.envelope)
+                                      envelope=cfg.residual.envelope,
+                                      approach=cfg.residual.approach)
         rows, _ = run_landing(policy, e.scenario, e.episodes_per_scenario, e.seed,
                               cfg.env.kwargs.get("config"), version=cfg.env.id[-2:])
         out = {"return": float(np.mean([r["return"] for r in rows])),

@@ -41,9 +41,13 @@ reward:
   box_contact: 1.0            # once, when a support box touches the rails (after capture: mostly the sink rate)
   success: 5.0                # once, at rest with the UAV aboard and no failure
   failure: 10.0               # once, at any other failure (missed platform, track, track end, load)
+  miss_per_m: 0.0             # a missed platform costs this much more per m of crossing offset (capped at 50 m): a graded miss
+  touchdown_speed_per_mps: 0.0  # a catch is worth this much less per m/s of along-track speed mismatch at touchdown (capped at 10 m/s)
 
 observation:
   clip: 20.0                  # observations are clipped to [-clip, clip] (the Box bounds)
+  telemetry_history: 0        # Landing-v1: the k samples the link held before the current one, 5 rows each (docs/tasks.md)
+  guidance: false             # Landing-v1: 4 guidance rows computed from the observation (time to go, predicted miss, closing speed, UAV ground speed)
   noise_std:                  # Gaussian sensor noise in physical units, where a scenario turns it on
     rel_x_m: 0.1
     rel_y_m: 0.02

@@ -211,3 +211,44 @@ def test_the_residual_module_does_not_import_the_policy_factory():
     imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)} | \
         {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
     assert not {m for m in imported if m and m.startswith("agents")}, imported
+
+
+def test_the_learned_approach_commands_alone_and_the_base_brakes_after_capture(tmp_path):
+    """``approach: learned``: before capture the learned action within the base's envelope,
+    after capture the base's braking command; bad combinations are refused."""
+    from envs import make_sb3_vec_env
+    from envs.config import ConfigError
+    from envs.landing import decode
+    from training.config import load_train_config
+
+    n = 6
+    plain = make_sb3_vec_env(LANDING, n, seed=5, scenario="default", config=SMALL)
+    venv = make_sb3_vec_env(LANDING, n, seed=5, scenario="default", config=SMALL)
+    wrapped = ResidualVecEnv(venv, make_base("intercept", venv.task, LANDING), 1.0,
+                             envelope=True, approach="learned")
+    base = make_base("intercept", plain.task, LANDING)
+    o1, _ = plain.reset(), wrapped.reset()
+    learned = np.array([[0.0], [0.3], [-0.2], [0.9], [0.1], [-1.0]], np.float32)
+    start = np.ones(n, dtype=bool)
+    own = captured_steps = 0
+    for _ in range(600):
+        a, _ = base.predict(o1, episode_start=start)
+        captured = decode(o1.astype(np.float64))["contact"] > 0.5
+        lo, hi = base.action_lo, base.action_hi
+        sent = np.where(captured[:, None], a, np.clip(learned, lo, hi)).astype(np.float32)
+        assert np.array_equal(sent, combine(a, learned, 1.0, lo, hi, approach="learned"))
+        own += int(np.sum(~captured & (np.abs(sent[:, 0] - a[:, 0]) > 1e-3)))
+        captured_steps += int(captured.sum())
+        o1, r1, d1, _ = plain.step(sent)
+        o2, r2, d2, _ = wrapped.step(learned)
+        assert np.array_equal(o1, o2) and np.array_equal(r1, r2) and np.array_equal(d1, d2)
+        start = d1
+    assert own > 1000 and captured_steps > 0, (own, captured_steps)
+    with pytest.raises(ValueError, match="needs residual.scale = 1 and residual.envelope"):
+        ResidualPolicy(base, Constant(0.0), 0.5, envelope=True, approach="learned")
+    with pytest.raises(ValueError, match="residual.approach = 'alone' is not allowed"):
+        ResidualPolicy(base, Constant(0.0), 1.0, envelope=True, approach="alone")
+    bad = {"algo": "ppo", "residual": {"base": "intercept", "scale": 1.0,
+                                       "approach": "learned"}}
+    with pytest.raises(ConfigError, match="residual.envelope = true"):
+        load_train_config(write(tmp_path, bad))

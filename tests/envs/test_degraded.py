@@ -156,3 +156,149 @@ def test_recordings_carry_the_drawn_world():
     meta = [rec.episode(i).meta for i in range(2)]
     assert meta[0]["world"]["plant_uav_mass"] == t.plant[0, 0] != 1.0
     assert meta[1]["world"]["gust_length_m"] == t.gust[1, 1] > 0.0
+
+
+@pytest.mark.parametrize("name", ["telemetry-poor", "noisy"])
+def test_telemetry_history_rows_leave_the_observation_and_the_bases_unchanged(name):
+    """observation.telemetry_history: rows 17.. are the link's older samples; rows 0-16, the
+    episode and kalman's commands are those of the plain task, bit for bit, and a checkpoint
+    taken mid-episode continues the history exactly."""
+    from agents.policies import PolicyError, make_policy, observation_config
+    from envs.landing import HISTORY_ROWS, decode, history_names, history_of_width
+
+    k, n = 3, 4
+    cfg = {"observation": {"telemetry_history": k}}
+    plain, hist = LandingTask(n, name, version="v1"), LandingTask(n, name, cfg, version="v1")
+    assert hist.single_observation_space.shape == (17 + 5 * k,)
+    assert hist.obs_names[17:] == history_names(k) and len(HISTORY_ROWS) == 5
+    seeds = list(range(11, 11 + n))
+    o_p, o_h = plain.reset(np.arange(n), seeds, None), hist.reset(np.arange(n), seeds, None)
+    pol_p, pol_h = make_policy("kalman", plain, plain.env_id), make_policy("kalman", hist,
+                                                                          hist.env_id)
+    pol_p.reset(np.arange(n), plain.reset_info(np.arange(n)))
+    pol_h.reset(np.arange(n), hist.reset_info(np.arange(n)))
+    changed = 0
+    for t in range(150):
+        a_p, _ = pol_p.predict(o_p)
+        a_h, _ = pol_h.predict(o_h)
+        assert np.array_equal(a_p, a_h) and np.array_equal(o_p, o_h[:, :17])
+        if t == 60:
+            saved = hist.state_dict()
+        o_p, r_p, *_ = plain.step(a_p)
+        o_h, r_h, *_ = hist.step(a_h)
+        assert np.array_equal(r_p, r_h)
+        d = decode(o_h)
+        tel = hist.telemetry
+        if hist.delay.any():  # the cart's sensor delay shows the rows late
+            continue
+        # the newest history row is the sample held before the current one, less the current
+        assert np.allclose(d["hist1_dx_m"], tel.prev[:, 0, 0] - tel.held[:, 0], atol=1e-5)
+        assert np.allclose(d["hist1_dvh_mps"], -(tel.prev[:, 0, 5] - tel.held[:, 5]),
+                           atol=1e-5)
+        assert np.allclose(d[f"hist{k}_age_s"], tel.prev_age_s[:, k - 1], atol=1e-6)
+        assert np.all(d["hist1_age_s"] > d["telemetry_age_s"] - 1e-6)
+        changed += int(np.any(d["hist1_dx_m"] != 0))
+    assert changed > 100 or hist.delay.any()  # the samples move along the track
+    # a checkpoint continues the history bit for bit
+    again = LandingTask(n, name, cfg, version="v1")
+    again.load_state_dict(saved)
+    hist.load_state_dict(saved)
+    for _ in range(30):
+        a = np.full((n, 1), 0.2)
+        assert np.array_equal(hist.step(a)[0], again.step(a)[0])
+    assert history_of_width(32) == 3 and history_of_width(17) == 0
+    with pytest.raises(ValueError, match="observation of 19 entries is not allowed"):
+        decode(np.zeros((1, 19)))
+    with pytest.raises(ConfigError, match="observation.telemetry_history = 2 is not allowed"):
+        LandingTask(1, "nominal", {"observation": {"telemetry_history": 2}})
+    with pytest.raises(ConfigError, match="telemetry_history = 17 is not allowed"):
+        LandingTask(1, "nominal", {"observation": {"telemetry_history": 17}}, version="v1")
+    assert observation_config("kalman", hist.env_id, None) is None
+    with pytest.raises(PolicyError, match="does not exist"):
+        observation_config("missing.zip", hist.env_id, cfg)
+
+
+def test_guidance_rows_are_functions_of_the_observation_the_cart_sees():
+    """observation.guidance: four rows computed from rows 0-16 as seen (sensor noise and
+    delay included), checked against the formulas; the rest unchanged; widths decode."""
+    from agents.policies import PolicyError, observation_config
+    from envs.landing import GUIDANCE_NAMES, decode, observation_of_width
+
+    n = 3
+    cfg = {"observation": {"guidance": True}}
+    plain, guided = LandingTask(n, "noisy", version="v1"), LandingTask(n, "noisy", cfg,
+                                                                       version="v1")
+    assert guided.obs_names[17:] == GUIDANCE_NAMES
+    seeds = [3, 4, 5]
+    o_p, o_g = plain.reset(np.arange(n), seeds, None), guided.reset(np.arange(n), seeds, None)
+    for _ in range(120):
+        assert np.array_equal(o_p, o_g[:, :17])
+        d = decode(o_g.astype(np.float64))
+        t_go = np.minimum(np.maximum(d["rel_z_m"], 0) / np.maximum(-d["rel_vz_mps"], 0.5), 10)
+        miss = d["rel_x_m"] + d["rel_vx_mps"] * t_go
+        assert np.allclose(d["time_to_go_s"], t_go, atol=1e-5)
+        assert np.allclose(d["predicted_miss_m"], np.clip(miss, -600, 600), atol=1e-4)
+        assert np.allclose(d["closing_speed_mps"], np.clip(miss / np.maximum(t_go, 0.5),
+                                                           -200, 200), atol=1e-4)
+        assert np.allclose(d["uav_ground_speed_mps"], d["cart_speed_mps"] + d["rel_vx_mps"],
+                           atol=1e-4)
+        a = np.full((n, 1), 0.25)
+        o_p, o_g = plain.step(a)[0], guided.step(a)[0]
+    assert observation_of_width(21) == {"telemetry_history": 0, "guidance": True}
+    assert observation_of_width(27) == {"telemetry_history": 2, "guidance": False}
+    assert observation_of_width(31) == {"telemetry_history": 2, "guidance": True}
+    with pytest.raises(ConfigError, match="observation.guidance = true is not allowed"):
+        LandingTask(1, "nominal", cfg)
+    with pytest.raises(PolicyError, match="does not exist"):
+        observation_config("onnx:missing.onnx", guided.env_id, None)
+
+
+def test_a_graded_miss_costs_its_crossing_offset():
+    """reward.miss_per_m: a missed platform's failure term grows by w per m of the crossing
+    offset (capped at 50 m); 0 (the default) leaves the flat failure weight."""
+    got = {}
+    for w in (0.0, 0.5):
+        task = LandingTask(2, "nominal", {"reward": {"miss_per_m": w}}, version="v1")
+        task.reset(np.arange(2), [1, 2], None)
+        fail = np.zeros(2)
+        for _ in range(1500):
+            _, _, term, _, info = task.step(np.full((2, 1), -0.3))  # too slow: it misses
+            fail += info["reward_terms"]["failure"]
+            if term.all():
+                break
+        m = task.episode_metrics(np.arange(2))
+        assert list(m["failure_reason"]) == ["missed_platform"] * 2
+        got[w] = (fail, m["crossing_offset_m"])
+    offset = got[0.5][1]
+    assert np.all(offset > 1.0) and np.array_equal(offset, got[0.0][1])
+    assert np.array_equal(got[0.0][0], np.full(2, -10.0))
+    assert np.allclose(got[0.5][0], -10.0 - 0.5 * np.minimum(offset, 50.0), rtol=0, atol=1e-12)
+
+
+def test_a_graded_catch_costs_its_touchdown_speed_mismatch():
+    """reward.touchdown_speed_per_mps: the capture term is w_capture less w per m/s of the
+    along-track speed mismatch at touchdown (capped at 10 m/s); 0 leaves w_capture."""
+    from agents.policies import make_policy
+
+    got = {}
+    for w in (0.0, 2.0):
+        task = LandingTask(3, "nominal", {"reward": {"touchdown_speed_per_mps": w}},
+                           version="v1")
+        idx = np.arange(3)
+        obs = task.reset(idx, [1, 2, 3], None)
+        pol = make_policy("follow", task, task.env_id)
+        pol.reset(idx, task.reset_info(idx))
+        cap = np.zeros(3)
+        for _ in range(1500):
+            a, _ = pol.predict(obs)
+            obs, _, term, trunc, info = task.step(a)
+            cap += info["reward_terms"]["capture"]
+            if (term | trunc).all():
+                break
+        m = task.episode_metrics(idx)
+        assert m["captured"].all()
+        got[w] = (cap, m["touchdown_rel_speed_along_mps"])
+    mismatch = got[2.0][1]
+    assert np.all(mismatch > 0.001) and np.array_equal(mismatch, got[0.0][1])
+    assert np.array_equal(got[0.0][0], np.full(3, 10.0))
+    assert np.allclose(got[2.0][0], 10.0 - 2.0 * np.minimum(mismatch, 10.0), rtol=0, atol=1e-12)

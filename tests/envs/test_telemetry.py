@@ -273,6 +273,37 @@ def test_checkpoint_of_the_array_attributes_continues_exactly():
         assert np.array_equal(tel.age_s, other.age_s)
 
 
+def test_history_holds_the_previously_held_samples_newest_first():
+    # a ramp through a 20 Hz link with 0.1 s of latency and dropouts: the held sample's
+    # value is its taking time, so each history slot must hold the sample held before
+    n, k, steps = 3, 4, 120
+    tel = Telemetry(n, 1, DT, history=k)
+    tel.reset(np.arange(n), keys_for(n), np.zeros((n, 1)), [20.0, 12.5, 50.0], [0.1, 0.0, 0.3],
+              [0.3, 0.0, 0.5], 0.0)
+    assert np.array_equal(tel.prev, np.zeros((n, k, 1))) and not tel.prev_step.any()
+    seen = [[0] for _ in range(n)]  # the distinct held samples, in order of arrival
+    for i in range(1, steps + 1):
+        tel.step(np.full((n, 1), i * DT))
+        for c in range(n):
+            if tel.held_step[c] != seen[c][-1]:
+                seen[c].append(int(tel.held_step[c]))
+            before = seen[c][-2::-1][:k]
+            before = before + [0] * (k - len(before))  # the reset sample fills the rest
+            assert tel.prev_step[c].tolist() == before
+            assert np.allclose(tel.prev[c, :, 0], np.array(before) * DT, rtol=0, atol=1e-12)
+    assert np.array_equal(tel.prev_age_s, (tel.steps[:, None] - tel.prev_step) * DT)
+    assert all(len(s) > k + 1 for s in seen)  # every slot was filled by real arrivals
+    # the history does not change what the link holds
+    plain = Telemetry(n, 1, DT)
+    plain.reset(np.arange(n), keys_for(n), np.zeros((n, 1)), [20.0, 12.5, 50.0], [0.1, 0.0, 0.3],
+                [0.3, 0.0, 0.5], 0.0)
+    for i in range(1, steps + 1):
+        plain.step(np.full((n, 1), i * DT))
+    assert np.array_equal(plain.held, tel.held) and np.array_equal(plain.age_s, tel.age_s)
+    with pytest.raises(ValueError, match="history = -1"):
+        Telemetry(2, 1, DT, history=-1)
+
+
 GOOD = {"rate_hz": 10.0, "latency_s": 0.1, "dropout": 0.1, "noise_std": 0.01}
 
 
