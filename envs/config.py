@@ -42,13 +42,29 @@ def field_range(lo: float | None = None, hi: float | None = None, *,
     return dataclasses.field(**kw)
 
 
+def load_yaml_text(text: str, where: str) -> Any:
+    """``yaml.safe_load(text)``, or :class:`ConfigError` on a syntax error.
+
+    The error names ``where``, its line and column (1-based) and what the parser found,
+    not a scanner traceback.
+    """
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
+        at = f", line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
+        context = getattr(e, "context", None)
+        why = f"{context}: {problem}" if context else problem
+        raise ConfigError(f"{where}{at}: not valid YAML ({why})") from None
+
+
 def read_yaml(path: str | Path) -> dict[str, Any]:
     """A YAML mapping from ``path`` (safe loader)."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"config file {str(path)!r} does not exist")
-    with open(path, encoding="utf-8") as fh:
-        data = yaml.safe_load(fh)
+    data = load_yaml_text(path.read_text(encoding="utf-8"), str(path))
     if data is None:
         return {}
     if not isinstance(data, dict):

@@ -31,7 +31,7 @@ import yaml
 
 from agents.model_files import ModelFileError, load_model, read_json, read_npz
 from agents.policies import PolicyError
-from envs.config import ConfigError
+from envs.config import ConfigError, load_yaml_text
 from envs.files import atomic_write
 from envs.registry import LANDING_IDS
 from training.config import TrainConfig, load_train_config, to_dict
@@ -582,7 +582,10 @@ def main(argv: list[str] | None = None) -> int:
         key, sep, value = item.partition("=")
         if not sep or not key:
             ap.error(f"--set {item!r} is not allowed: give KEY=VALUE, e.g. eval.every=4096")
-        overrides[key] = yaml.safe_load(value)
+        try:
+            overrides[key] = load_yaml_text(value, f"--set {key}")
+        except ConfigError as e:
+            ap.error(str(e))
     if args.total_timesteps is not None:
         overrides["total_timesteps"] = args.total_timesteps
     if args.seed is not None:

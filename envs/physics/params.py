@@ -33,7 +33,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs" / "physics"
 
@@ -415,8 +414,12 @@ def available_sets() -> list[str]:
 
 
 def _read_yaml(path: Path) -> dict[str, Any]:
-    with open(path, encoding="utf-8") as fh:
-        data = yaml.safe_load(fh)
+    from envs.config import ConfigError, load_yaml_text
+
+    try:
+        data = load_yaml_text(path.read_text(encoding="utf-8"), str(path))
+    except ConfigError as e:
+        raise ParameterError(str(e)) from None
     if not isinstance(data, dict):
         raise ParameterError(f"{path}: must hold a mapping, found {type(data).__name__}")
     return data

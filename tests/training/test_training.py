@@ -259,3 +259,20 @@ def test_the_shaping_discount_is_the_learners_and_a_resume_keeps_the_task_settin
     err = capsys.readouterr().err
     assert "does not fit this run" in err and "missing ['sim.modes.phase']" in err
     assert "unknown ['modes.phase']" in err
+
+
+def test_a_config_that_is_not_valid_yaml_names_the_file_line_and_column(tmp_path, capsys):
+    """An unclosed brace (a new user's typo) ends in one error line and exit 2, not a scanner
+    traceback; a --set value likewise."""
+    from training.train import main
+
+    bad = tmp_path / "typo.yaml"
+    bad.write_text("algo: ppo\nenv: {id: MagLaunch/Landing-v1\nseed: 0\n")
+    assert main(["--no-progress", "--config", str(bad), "--run-dir", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}, line 3, column 5: not valid YAML" in err and "Traceback" not in err
+    assert not (tmp_path / "r").exists()
+    with pytest.raises(SystemExit) as ex:
+        main(["--config", "configs/landing_ppo.yaml", "--set", "eval.every=[1,"])
+    assert ex.value.code == 2
+    assert "--set eval.every, line 1, column 4: not valid YAML" in capsys.readouterr().err
