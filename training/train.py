@@ -290,8 +290,13 @@ def evaluate_model(model: Any, venv: Any, cfg: TrainConfig) -> dict[str, float]:
             "success_rate": float(np.mean([bool(r["success"]) for r in rows]))}
 
 
-def make_callback(run: Path, cfg: TrainConfig, venv: Any, state: dict[str, Any]) -> Any:
-    """Checkpoints, evaluation, and logging of the reward terms and task metrics."""
+def make_callback(run: Path, cfg: TrainConfig, venv: Any, state: dict[str, Any],
+                  on_eval: Any = None) -> Any:
+    """Checkpoints, evaluation, and logging of the reward terms and task metrics.
+
+    ``on_eval(step, score, results)`` is called after every evaluation (``training.sweep``
+    reports the score to its pruner there; an exception it raises stops the run).
+    """
     from stable_baselines3.common.callbacks import BaseCallback
 
     class RunCallback(BaseCallback):
@@ -349,6 +354,8 @@ def make_callback(run: Path, cfg: TrainConfig, venv: Any, state: dict[str, Any])
                 clean = {k: (None if v != v else v) for k, v in res.items()}
                 _write_text(run / "best_model.eval.json",
                             json.dumps({"step": state["best_step"], **clean}, indent=2) + "\n")
+            if on_eval is not None:
+                on_eval(int(self.model.num_timesteps), float(score), res)
 
 
     return RunCallback()
@@ -411,8 +418,10 @@ def last_checkpoint(run: Path) -> Path | None:
 
 
 def train(cfg: TrainConfig, run: Path, resume: bool = False, progress: bool = True,
-          command: str | None = None) -> Any:
+          command: str | None = None, on_eval: Any = None) -> Any:
     """Train (or resume) into ``run``; returns the model.
+
+    ``on_eval``: called after every periodic evaluation (:func:`make_callback`).
 
     ``config.yaml`` (and ``command``, appended to ``command.txt``) are written once the run
     can go ahead: a refused resume leaves the run folder as it was.
@@ -463,7 +472,7 @@ def train(cfg: TrainConfig, run: Path, resume: bool = False, progress: bool = Tr
             fh.write(command + "\n")
     remaining = cfg.total_timesteps - int(model.num_timesteps)
     if remaining > 0:
-        callback = make_callback(run, cfg, venv, state)
+        callback = make_callback(run, cfg, venv, state, on_eval)
         model.learn(remaining, callback=callback, reset_num_timesteps=reset,
                     progress_bar=progress, tb_log_name="run")
         if state["next_eval"] - cfg.eval.every < model.num_timesteps:
