@@ -31,6 +31,7 @@ import math
 import os
 import socket
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -41,8 +42,8 @@ from envs.config import ConfigError, build, field_range, read_yaml
 from training.config import TrainConfig, load_train_config, to_dict
 
 SURPLUS = "surplus"  # user attribute of a trial made when the queue had run dry
-HEARTBEAT_S = 10  # database heartbeat interval; a worker silent for GRACE_S is taken as gone
-GRACE_S = 30
+HEARTBEAT_S = 10  # database heartbeat interval [s] (--heartbeat); a worker silent for three
+#: intervals is taken as gone
 
 
 @dataclass(frozen=True)
@@ -158,7 +159,7 @@ def is_url(storage: str) -> bool:
     return "://" in storage
 
 
-def open_storage(storage: str, create_tables: bool) -> Any:
+def open_storage(storage: str, create_tables: bool, heartbeat_s: int = HEARTBEAT_S) -> Any:
     """Optuna storage for a journal path or a database URL (errors name the storage)."""
     import optuna
     from optuna.storages import JournalStorage, RDBStorage, RetryHeartbeatStaleTrialCallback
@@ -175,7 +176,7 @@ def open_storage(storage: str, create_tables: bool) -> Any:
         with _quiet_optuna(optuna), warnings.catch_warnings():
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
             return RDBStorage(storage, engine_kwargs={"pool_pre_ping": True},
-                              heartbeat_interval=HEARTBEAT_S, grace_period=GRACE_S,
+                              heartbeat_interval=heartbeat_s, grace_period=3 * heartbeat_s,
                               heartbeat_stale_trial_callback=RetryHeartbeatStaleTrialCallback(
                                   max_retry=3),
                               skip_table_creation=not create_tables)
@@ -334,17 +335,32 @@ def _waiting(study: Any) -> int:
 
 
 def work(study: Any, config: Path, space: SpaceFile, overrides: dict[str, Any], out: Path,
-         progress: bool) -> int:
-    """Run waiting trials until none is left; the number this worker finished."""
+         progress: bool, storage: str, poll_s: float = 1.0) -> int:
+    """Run waiting trials until none is waiting or running; the number this worker ran.
+
+    While another worker's trial runs this one waits: if that worker dies, its trial is
+    failed and enqueued again (database: its heartbeat went stale; journal: its process on
+    this machine is gone), and one of the workers still running takes it.
+    """
     import optuna
+    from optuna.trial import TrialState
 
     fn = objective(config, space, overrides, out, progress)
     done = 0
     with _quiet_optuna(optuna):
-        while _waiting(study):
-            study.optimize(fn, n_trials=1, catch=(Surplus,))
-            done += 1
-    return done
+        while True:
+            if is_url(storage):
+                optuna.storages.fail_stale_trials(study)
+            else:
+                with _setup_lock(storage):
+                    recover_journal(study)
+            if _waiting(study):
+                study.optimize(fn, n_trials=1, catch=(Surplus,))
+                done += 1
+            elif study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+                time.sleep(poll_s)
+            else:
+                return done
 
 
 def write_best(study: Any, config: Path, overrides: dict[str, Any], out: Path) -> Path | None:
@@ -390,6 +406,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="fixed config override for every trial (as training.train's)")
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--heartbeat", type=int, default=HEARTBEAT_S, help="database storage: "
+                    "heartbeat interval [s]; a trial silent for three is failed and retried")
     ap.add_argument("--init-only", action="store_true", help="create the study and its "
                     "queue of --n-trials trials, then exit (once, before workers on several "
                     "machines start)")
@@ -400,6 +418,8 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--n-trials = {args.n_trials} is not allowed: at least 1")
     if args.jobs < 1:
         ap.error(f"--jobs = {args.jobs} is not allowed: at least 1")
+    if args.heartbeat < 1:
+        ap.error(f"--heartbeat = {args.heartbeat} is not allowed: at least 1 s")
     from envs.config import load_yaml_text
 
     try:
@@ -415,7 +435,8 @@ def main(argv: list[str] | None = None) -> int:
         out = args.out or Path("sweeps") / args.config.stem
         storage_name = args.storage or str(out / "journal.log")
         name = args.study or args.config.stem
-        storage = open_storage(storage_name, create_tables=not args.worker)
+        storage = open_storage(storage_name, create_tables=not args.worker,
+                               heartbeat_s=args.heartbeat)
         with _setup_lock(storage_name):
             if args.worker:
                 study = _load(storage, name, space)
@@ -431,7 +452,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"study {name}: {summary(study)} in {_redact(storage_name)}")
         return 0
     if args.jobs == 1 or args.worker:
-        work(study, args.config, space, overrides, out, not args.no_progress)
+        work(study, args.config, space, overrides, out, not args.no_progress, storage_name)
     else:
         _spawn(args, storage_name)
     if not args.worker:
@@ -487,7 +508,8 @@ def _spawn(args: argparse.Namespace, storage: str) -> None:
 
 def _argv(args: argparse.Namespace, storage: str) -> list[str]:
     out = ["--config", str(args.config), "--space", str(args.space), "--storage", storage,
-           "--n-trials", str(args.n_trials), "--no-progress"]
+           "--n-trials", str(args.n_trials), "--heartbeat", str(args.heartbeat),
+           "--no-progress"]
     if args.out is not None:
         out += ["--out", str(args.out)]
     if args.study is not None:

@@ -164,3 +164,118 @@ def test_two_journal_workers_one_killed_mid_trial_every_trial_accounted_for(tmp_
     ran = sorted(p.name for p in (out / "trials").iterdir())
     assert ran == sorted(f"trial_{t.number:04d}" for t in trials if t not in surplus)
     assert (out / "best.yaml").is_file()
+
+
+def _pg_bin(name: str) -> str | None:
+    import glob
+    import shutil
+
+    found = sorted(glob.glob(f"/usr/lib/postgresql/*/bin/{name}"),
+                   key=lambda p: int(p.split("/")[4]) if p.split("/")[4].isdigit() else 0)
+    return found[-1] if found else shutil.which(name)
+
+
+@pytest.fixture
+def postgres():
+    """A PostgreSQL server of its own (Debian's ``postgresql``; CI installs it), or the one
+    ``MAGLAUNCH_POSTGRES_URL`` names. Without either the test is skipped, unless
+    ``MAGLAUNCH_REQUIRE_POSTGRES`` is set (CI), where it fails."""
+    import socket as so
+
+    url = os.environ.get("MAGLAUNCH_POSTGRES_URL")
+    if url:
+        yield url
+        return
+    initdb, pg_ctl = _pg_bin("initdb"), _pg_bin("pg_ctl")
+    if initdb is None or pg_ctl is None:
+        msg = "PostgreSQL (initdb, pg_ctl) is not installed: apt-get install postgresql"
+        if os.environ.get("MAGLAUNCH_REQUIRE_POSTGRES"):
+            pytest.fail(msg)
+        pytest.skip(msg)
+    import shutil
+    import tempfile
+
+    base = Path(tempfile.mkdtemp(prefix="maglaunch-pg-"))  # under /tmp: reachable by postgres
+    data, sock = base / "data", base / "sock"
+    sock.mkdir()
+    as_user: list[str] = []
+    if os.geteuid() == 0:  # initdb refuses root: the server runs as the postgres user
+        shutil.chown(base, "postgres")
+        shutil.chown(sock, "postgres")
+        as_user = ["runuser", "-u", "postgres", "--"]
+    with so.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+
+    def run(*cmd: str) -> None:
+        subprocess.run([*as_user, *cmd], check=True, capture_output=True, cwd=base)
+
+    run(initdb, "-D", str(data), "-A", "trust", "-U", "sweep")
+    run(pg_ctl, "-D", str(data), "-w", "-l", str(base / "server.log"), "-o",
+        f"-p {port} -k {sock} -c listen_addresses=127.0.0.1", "start")
+    try:
+        import psycopg
+
+        with psycopg.connect(f"host=127.0.0.1 port={port} user=sweep dbname=postgres",
+                             autocommit=True) as conn:
+            conn.execute("CREATE DATABASE sweeps")
+        yield f"postgresql+psycopg://sweep@127.0.0.1:{port}/sweeps"
+    finally:
+        run(pg_ctl, "-D", str(data), "-m", "immediate", "stop")
+        shutil.rmtree(base, ignore_errors=True)
+
+
+def _db_study(url: str, name: str):
+    import optuna
+
+    return optuna.load_study(study_name=name, storage=url)
+
+
+@pytest.mark.slow
+def test_two_postgres_workers_one_killed_mid_trial_every_trial_accounted_for(tmp_path,
+                                                                            postgres):
+    """The study set up once (``--init-only``: tables, study, queue of 6), two workers start
+    at the same moment, one is SIGKILLed in a trial and restarted: its trial's heartbeat
+    goes stale, it is failed and retried once, and the study ends with 6 trials finished,
+    none run twice."""
+    tiny = {**TINY, "total_timesteps": 1024}
+    cfg, space = write(tmp_path / "c.yaml", tiny), write(tmp_path / "s.yaml", SPACE)
+    out = tmp_path / "sw"
+    args = ["--config", str(cfg), "--space", str(space), "--out", str(out), "--n-trials", "6",
+            "--storage", postgres, "--study", "pg", "--heartbeat", "1", "--no-progress"]
+    init = subprocess.run([sys.executable, "-m", "training.sweep", *args, "--init-only"],
+                          cwd=ROOT, capture_output=True, text=True)
+    assert init.returncode == 0, init.stderr
+    assert [t.state.name for t in _db_study(postgres, "pg").trials] == ["WAITING"] * 6
+    a = _launch([*args, "--worker"], tmp_path / "a.log")
+    b = _launch([*args, "--worker"], tmp_path / "b.log")
+    victim, deadline = None, time.time() + 300
+    while victim is None and time.time() < deadline:
+        time.sleep(0.5)
+        for t in _db_study(postgres, "pg").trials:
+            if t.state.name == "RUNNING" and t.user_attrs.get("pid") == a.pid:
+                victim = t.number
+    assert victim is not None, (tmp_path / "a.log").read_text()
+    time.sleep(1.0)
+    os.kill(a.pid, signal.SIGKILL)
+    a.wait()
+    a2 = _launch([*args, "--worker"], tmp_path / "a2.log")
+    assert a2.wait(timeout=600) == 0, (tmp_path / "a2.log").read_text()
+    assert b.wait(timeout=600) == 0, (tmp_path / "b.log").read_text()
+    trials = _db_study(postgres, "pg").trials
+    states = [t.state.name for t in trials]
+    finished = [t for t in trials if t.state.name in ("COMPLETE", "PRUNED")]
+    assert len(finished) == 6, states
+    assert [t.number for t in trials if t.state.name == "FAIL"] == [victim], states
+    retries = [t for t in trials if t.system_attrs.get("failed_trial") == victim]
+    assert len(retries) == 1 and retries[0].state.name in ("COMPLETE", "PRUNED")
+    assert retries[0].params == trials[victim].params
+    assert "RUNNING" not in states and "WAITING" not in states
+    assert not any(t.user_attrs.get("surplus") for t in trials)  # a database pops atomically
+    ran = sorted(p.name for p in (out / "trials").iterdir())
+    assert ran == sorted(f"trial_{t.number:04d}" for t in trials)
+    # the plain command afterwards runs nothing and writes the best config
+    last = subprocess.run([sys.executable, "-m", "training.sweep", *args], cwd=ROOT,
+                          capture_output=True, text=True)
+    assert last.returncode == 0 and (out / "best.yaml").is_file(), last.stderr
+    assert len(_db_study(postgres, "pg").trials) == len(trials)
