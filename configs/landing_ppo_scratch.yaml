@@ -4,21 +4,31 @@
 # braking program (the baselines' hold-until-latched, then brake within the track; the
 # `intercept` base here only brakes) lands the UAV, as an automatic rollout brake would.
 # A v1 approach lasts 200-750 control steps: the discount (and the task's shaping discount,
-# which must equal it) is 0.998, a horizon of about 500 steps.
+# which must equal it) is 0.998, a horizon of about 500 steps. The observation carries the
+# guidance rows (time to go, predicted miss, closing speed, the UAV's ground speed: functions
+# of the observation, envs/landing.py GUIDANCE_NAMES); a miss costs 0.5 more per m of its
+# crossing offset and a catch 2 less per m/s of its touchdown speed mismatch, so that a near
+# miss and a well matched catch are worth more (the shaping's potentials vanish at the end,
+# so without these every miss and every catch weighs the same). 16.8M steps take about
+# 15 min with two runs at once on this machine (docs/agents.md, "From scratch").
 algo: ppo
 description: PPO cart policy from scratch on the approach of Landing-v1 (training distribution); braking program after capture.
 env:
   id: MagLaunch/Landing-v1
   num_envs: 256
-  kwargs: {scenario: default, config: {reward: {gamma: 0.998}}}
+  kwargs:
+    scenario: default
+    config:
+      reward: {gamma: 0.998, miss_per_m: 0.5, touchdown_speed_per_mps: 2.0}
+      observation: {guidance: true}
 seed: 0
-total_timesteps: 196608
+total_timesteps: 16777216
 checkpoint_every: 2097152
 normalize: {obs: true, reward: true, clip_obs: 10.0, clip_reward: 10.0}
-policy: {net_arch: [64, 64], activation: tanh, log_std_init: -0.5}
+policy: {net_arch: [64, 64], activation: tanh, log_std_init: -1.0}
 residual: {base: intercept, scale: 1.0, envelope: true, approach: learned}
 algo_kwargs:
-  learning_rate: 0.0003
+  learning_rate: 0.00015
   n_steps: 128
   batch_size: 2048
   n_epochs: 5

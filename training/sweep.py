@@ -6,7 +6,9 @@ key can be searched). Its objective is the periodic evaluation's score that ``be
 chosen by (landing: the task return, take-off: the return), reported to Optuna at every
 evaluation so that a pruner (median by default) stops poor trials; a trial's value is its
 best score. The best trial's config is written as ``DIR/best.yaml``, a training config that
-``training.train --config`` runs as it is.
+``training.train --config`` runs as it is, and Optuna's plots of the study as
+``DIR/history.png`` and ``DIR/intermediate.png`` (``optuna-dashboard`` on the storage shows
+the same live).
 
 Storage: by default a journal file ``DIR/journal.log`` (Optuna's ``JournalStorage`` on a
 ``JournalFileBackend``: many processes on one machine, no server); ``--storage`` takes another
@@ -381,6 +383,39 @@ def write_best(study: Any, config: Path, overrides: dict[str, Any], out: Path) -
     return path
 
 
+def write_figures(study: Any, out: Path) -> list[Path]:
+    """Optuna's matplotlib plots of the study; ``[]`` before any trial has finished.
+
+    ``DIR/history.png``: each trial's value and the best so far; ``DIR/intermediate.png``:
+    every trial's evaluations over its steps, the pruned ones stopping early.
+    """
+    import warnings
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import optuna
+    from optuna.trial import TrialState
+
+    from evaluation.figures import save_tight
+
+    if not study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.PRUNED)):
+        return []
+    paths = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        for name, plot in (("history", optuna.visualization.matplotlib.plot_optimization_history),
+                           ("intermediate",
+                            optuna.visualization.matplotlib.plot_intermediate_values)):
+            ax = plot(study)
+            fig = ax.figure
+            fig.set_size_inches(8, 5)
+            paths.append(save_tight(fig, out / f"{name}.png"))
+            plt.close(fig)
+    return paths
+
+
 def summary(study: Any) -> dict[str, int]:
     """Trials by state, surplus ones apart."""
     out: dict[str, int] = {}
@@ -457,7 +492,9 @@ def main(argv: list[str] | None = None) -> int:
         _spawn(args, storage_name)
     if not args.worker:
         best = write_best(study, args.config, overrides, out)
-        print(f"study {name}: {summary(study)}; best config: {best}")
+        figures = write_figures(study, out)
+        print(f"study {name}: {summary(study)}; best config: {best}; figures: "
+              f"{[str(p) for p in figures]}")
     return 0
 
 

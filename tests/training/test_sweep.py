@@ -100,6 +100,8 @@ def test_a_sweep_writes_a_best_config_that_training_runs_as_it_is(tmp_path):
             ev = json.loads((out / "trials" / f"trial_{t.number:04d}" /
                              "best_model.eval.json").read_text())
             assert t.value == pytest.approx(ev["task_return"], rel=0, abs=1e-12)
+    assert (out / "history.png").stat().st_size > 1000
+    assert (out / "intermediate.png").stat().st_size > 1000
     # the same command again runs nothing: the study's total is reached
     assert main(args) == 0
     assert len(_study(out).trials) == 3
@@ -279,3 +281,18 @@ def test_two_postgres_workers_one_killed_mid_trial_every_trial_accounted_for(tmp
                           capture_output=True, text=True)
     assert last.returncode == 0 and (out / "best.yaml").is_file(), last.stderr
     assert len(_db_study(postgres, "pg").trials) == len(trials)
+
+
+def test_every_shipped_config_loads_and_every_space_file_fits_its_config():
+    from training.config import load_train_config
+    from training.sweep import check_space_against
+
+    configs = sorted((ROOT / "configs").glob("*.yaml"))
+    assert {"landing_ppo.yaml", "landing_sac.yaml", "landing_ppo_scratch.yaml",
+            "landing_sac_scratch.yaml"} <= {p.name for p in configs}
+    for path in configs:
+        load_train_config(path)
+    spaces = sorted((ROOT / "configs" / "sweeps").glob("*.yaml"))
+    assert [p.stem for p in spaces] == ["landing_ppo", "landing_sac"]
+    for path in spaces:
+        check_space_against(ROOT / "configs" / path.name, load_space(path), {})
