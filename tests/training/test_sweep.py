@@ -145,8 +145,7 @@ def test_two_journal_workers_one_killed_mid_trial_every_trial_accounted_for(tmp_
             if t.state.name == "RUNNING" and t.user_attrs.get("pid") == a.pid:
                 victim = t.number
     assert victim is not None, (tmp_path / "a.log").read_text()
-    time.sleep(1.0)  # well inside its training run
-    os.kill(a.pid, signal.SIGKILL)
+    os.kill(a.pid, signal.SIGKILL)  # inside the trial: it trains for several seconds
     a.wait()
     a2 = _launch(args, tmp_path / "a2.log")
     assert a2.wait(timeout=600) == 0, (tmp_path / "a2.log").read_text()
@@ -258,7 +257,6 @@ def test_two_postgres_workers_one_killed_mid_trial_every_trial_accounted_for(tmp
             if t.state.name == "RUNNING" and t.user_attrs.get("pid") == a.pid:
                 victim = t.number
     assert victim is not None, (tmp_path / "a.log").read_text()
-    time.sleep(1.0)
     os.kill(a.pid, signal.SIGKILL)
     a.wait()
     a2 = _launch([*args, "--worker"], tmp_path / "a2.log")
