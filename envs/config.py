@@ -48,15 +48,12 @@ def load_yaml_text(text: str, where: str) -> Any:
     The error names ``where``, its line and column (1-based) and what the parser found,
     not a scanner traceback.
     """
+    from envs.physics.params import yaml_error_text
+
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
-        at = f", line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
-        context = getattr(e, "context", None)
-        why = f"{context}: {problem}" if context else problem
-        raise ConfigError(f"{where}{at}: not valid YAML ({why})") from None
+        raise ConfigError(yaml_error_text(e, where)) from None
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:

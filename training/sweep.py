@@ -398,7 +398,7 @@ def write_figures(study: Any, out: Path) -> list[Path]:
     import optuna
     from optuna.trial import TrialState
 
-    from evaluation.figures import save_tight
+    from envs.files import atomic_write
 
     if not study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.PRUNED)):
         return []
@@ -411,7 +411,10 @@ def write_figures(study: Any, out: Path) -> list[Path]:
             ax = plot(study)
             fig = ax.figure
             fig.set_size_inches(8, 5)
-            paths.append(save_tight(fig, out / f"{name}.png"))
+            fig.tight_layout()
+            path = out / f"{name}.png"
+            atomic_write(path, lambda fh, fig=fig: fig.savefig(fh, format="png", dpi=100), "wb")
+            paths.append(path)
             plt.close(fig)
     return paths
 

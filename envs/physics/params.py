@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "configs" / "physics"
 
@@ -413,13 +414,21 @@ def available_sets() -> list[str]:
     return sorted(p.stem for p in CONFIG_DIR.glob("*.yaml"))
 
 
-def _read_yaml(path: Path) -> dict[str, Any]:
-    from envs.config import ConfigError, load_yaml_text
+def yaml_error_text(e: yaml.YAMLError, where: str) -> str:
+    """What a YAML syntax error says, for one line: ``where``, line and column (1-based)."""
+    mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
+    at = f", line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+    problem = getattr(e, "problem", None) or str(e).splitlines()[0]
+    context = getattr(e, "context", None)
+    why = f"{context}: {problem}" if context else problem
+    return f"{where}{at}: not valid YAML ({why})"
 
+
+def _read_yaml(path: Path) -> dict[str, Any]:
     try:
-        data = load_yaml_text(path.read_text(encoding="utf-8"), str(path))
-    except ConfigError as e:
-        raise ParameterError(str(e)) from None
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except yaml.YAMLError as e:
+        raise ParameterError(yaml_error_text(e, str(path))) from None
     if not isinstance(data, dict):
         raise ParameterError(f"{path}: must hold a mapping, found {type(data).__name__}")
     return data

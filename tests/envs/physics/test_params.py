@@ -150,3 +150,10 @@ def test_parameter_sets_are_frozen():
         p.cart.mass_kg = 2.0  # type: ignore[misc]
     q = p.replace({"cart.mass_kg": 2.0})
     assert p.cart.mass_kg == 1.4049 and q.cart.mass_kg == 2.0
+
+
+def test_a_parameter_file_that_is_not_valid_yaml_names_its_line_and_column(tmp_path):
+    bad = tmp_path / "typo.yaml"
+    bad.write_text("cart:\n  mass_kg: {value: 5.0, unit: kg\n")
+    with pytest.raises(ParameterError, match=rf"{bad}, line 3, column 1: not valid YAML"):
+        load_params(bad)
