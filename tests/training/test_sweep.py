@@ -126,7 +126,8 @@ def _launch(args: list[str], log: Path) -> subprocess.Popen:
 
 @pytest.mark.slow
 def test_two_journal_workers_one_killed_mid_trial_every_trial_accounted_for(tmp_path):
-    """Two workers start at once on one journal; one is SIGKILLed in a trial and restarted:
+    """Two sweeps start at once on one journal (one of them with two worker processes); one
+    is SIGKILLed in a trial and restarted:
     the study ends with its 6 trials finished, the killed one failed and retried once, no
     trial run twice."""
     tiny = {**TINY, "total_timesteps": 1024}
@@ -134,7 +135,8 @@ def test_two_journal_workers_one_killed_mid_trial_every_trial_accounted_for(tmp_
     out = tmp_path / "sw"
     args = ["--config", str(cfg), "--space", str(space), "--out", str(out), "--n-trials", "6",
             "--no-progress"]
-    a, b = _launch(args, tmp_path / "a.log"), _launch(args, tmp_path / "b.log")
+    # worker a runs its trials itself; b with --jobs 2 in two processes of its own
+    a, b = _launch(args, tmp_path / "a.log"), _launch([*args, "--jobs", "2"], tmp_path / "b.log")
     victim = None
     deadline = time.time() + 300
     while victim is None and time.time() < deadline:
