@@ -76,6 +76,7 @@ def test_bad_input_ends_in_one_error_line_and_exit_2(tmp_path, capsys):
     assert not (tmp_path / "o2").exists()
 
 
+@pytest.mark.slow
 def test_a_sweep_writes_a_best_config_that_training_runs_as_it_is(tmp_path):
     from training.config import load_train_config
 
