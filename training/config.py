@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from envs.config import ConfigError, as_dict, build, field_range, read_yaml
+from envs.config import ConfigError, as_dict, build, field_range, load_yaml_text, read_yaml
 from envs.registry import ENV_IDS, LANDING_V0
 
 PPO_KEYS = ("learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
@@ -130,6 +130,22 @@ class TrainConfig:
                 extra = f" Did you mean {hint[0]!r}?" if hint else ""
                 raise ConfigError(f"unknown config key algo_kwargs.{key!r} for {self.algo}: "
                                   f"allowed keys are {list(allowed)}.{extra}")
+
+
+def parse_sets(items: list[str]) -> dict[str, Any]:
+    """``--set KEY=VALUE`` arguments as overrides (each value read as YAML).
+
+    Raises ``ConfigError`` naming the item: no ``=`` or no key, or a value that is not
+    valid YAML (its line and column).
+    """
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"--set {item!r} is not allowed: give KEY=VALUE, e.g. "
+                              "eval.every=4096")
+        out[key] = load_yaml_text(value, f"--set {key}")
+    return out
 
 
 def load_train_config(path: str | Path, overrides: dict[str, Any] | None = None) -> TrainConfig:

@@ -41,7 +41,7 @@ from typing import Any, Literal
 import yaml
 
 from envs.config import ConfigError, build, field_range, read_yaml
-from training.config import TrainConfig, load_train_config, to_dict
+from training.config import TrainConfig, load_train_config, parse_sets, to_dict
 
 SURPLUS = "surplus"  # user attribute of a trial made when the queue had run dry
 HEARTBEAT_S = 10  # database heartbeat interval [s] (--heartbeat); a worker silent for three
@@ -458,15 +458,8 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--jobs = {args.jobs} is not allowed: at least 1")
     if args.heartbeat < 1:
         ap.error(f"--heartbeat = {args.heartbeat} is not allowed: at least 1 s")
-    from envs.config import load_yaml_text
-
     try:
-        overrides = {}
-        for item in args.set:
-            key, sep, value = item.partition("=")
-            if not sep or not key:
-                ap.error(f"--set {item!r} is not allowed: give KEY=VALUE")
-            overrides[key] = load_yaml_text(value, f"--set {key}")
+        overrides = parse_sets(args.set)
         space = load_space(args.space)
         load_train_config(args.config, overrides)
         check_space_against(args.config, space, overrides)

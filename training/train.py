@@ -31,10 +31,10 @@ import yaml
 
 from agents.model_files import ModelFileError, load_model, read_json, read_npz
 from agents.policies import PolicyError
-from envs.config import ConfigError, load_yaml_text
+from envs.config import ConfigError
 from envs.files import atomic_write
 from envs.registry import LANDING_IDS
-from training.config import TrainConfig, load_train_config, to_dict
+from training.config import TrainConfig, load_train_config, parse_sets, to_dict
 from training.state import (
     episode_log_state,
     load_episode_log_state,
@@ -586,15 +586,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="override a config key (dotted, e.g. eval.scenario=nominal; the "
                     "value is read as YAML); repeatable")
     args = ap.parse_args(argv)
-    overrides: dict[str, Any] = {}
-    for item in args.set:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            ap.error(f"--set {item!r} is not allowed: give KEY=VALUE, e.g. eval.every=4096")
-        try:
-            overrides[key] = load_yaml_text(value, f"--set {key}")
-        except ConfigError as e:
-            ap.error(str(e))
+    try:
+        overrides = parse_sets(args.set)
+    except ConfigError as e:
+        ap.error(str(e))
     if args.total_timesteps is not None:
         overrides["total_timesteps"] = args.total_timesteps
     if args.seed is not None:
