@@ -254,7 +254,7 @@ def recover_journal(study: Any) -> list[int]:
     for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         if t.user_attrs.get("host") != host or _alive(int(t.user_attrs.get("pid", -1))):
             continue
-        study._storage.set_trial_state_values(t._trial_id, state=TrialState.FAIL)
+        study.tell(t.number, state=TrialState.FAIL)
         study.add_trial(_retry_of(t))
         failed.append(t.number)
     return failed
@@ -297,7 +297,7 @@ def objective(config: Path, space: SpaceFile, overrides: dict[str, Any], out: Pa
     from training.train import train
 
     def run(trial: Any) -> float:
-        sys_attrs = trial.storage.get_trial_system_attrs(trial._trial_id)
+        sys_attrs = trial.study.get_trials(deepcopy=False)[trial.number].system_attrs
         if "fixed_params" not in sys_attrs and "failed_trial" not in sys_attrs:
             trial.set_user_attr(SURPLUS, True)
             raise Surplus(f"trial {trial.number}: the queue was empty")
