@@ -334,12 +334,8 @@ class LandingTask(Task):
         if self.guidance and version == "v0":
             raise ConfigError(f"observation.guidance = true is not allowed in {ENV_IDS['v0']}: "
                               "a Landing-v1 option (false only)")
-        self.obs_names = OBS_NAMES if version == "v0" else (
-            *OBS_NAMES_V1, *history_names(k_hist))
-        self._obs_offset = OBS_OFFSET if version == "v0" else np.append(
-            OBS_OFFSET_V1, np.zeros(k_hist * len(HISTORY_ROWS)))
-        self._obs_scale = OBS_SCALE if version == "v0" else np.append(
-            OBS_SCALE_V1, np.tile(HISTORY_SCALE, k_hist))
+        self.obs_names, self._obs_scale, self._obs_offset = (
+            (OBS_NAMES, OBS_SCALE, OBS_OFFSET) if version == "v0" else v1_layout(k_hist))
         self.autopilot: Autopilot | None = None
         self.telemetry: Any = None
         if version == "v1":
@@ -1042,6 +1038,12 @@ def _settle_kernel(y, P, raw, force, v_before, phase, latched, miss_t, cross_x, 
         out[2, i] = 1.0 if truncated else 0.0
 
 
+def v1_layout(k: int) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+    """Names, scales and offsets of Landing-v1's rows 0-16 and ``k`` history samples."""
+    return ((*OBS_NAMES_V1, *history_names(k)), np.append(OBS_SCALE_V1, np.tile(HISTORY_SCALE, k)),
+            np.append(OBS_OFFSET_V1, np.zeros(k * len(HISTORY_ROWS))))
+
+
 def history_names(k: int) -> tuple[str, ...]:
     """The names of ``observation.telemetry_history = k``'s rows (17..)."""
     return tuple(f"hist{j}_{row}" for j in range(1, k + 1) for row in HISTORY_ROWS)
@@ -1094,9 +1096,7 @@ def decode(obs: np.ndarray) -> dict[str, np.ndarray]:
                              f"{len(OBS_NAMES)}, Landing-v1 {len(OBS_NAMES_V1)} (plus "
                              f"{len(HISTORY_ROWS)} per sample of "
                              "observation.telemetry_history)") from None
-        names = (*OBS_NAMES_V1, *history_names(k))
-        scale = np.append(OBS_SCALE_V1, np.tile(HISTORY_SCALE, k))
-        offset = np.append(OBS_OFFSET_V1, np.zeros(k * len(HISTORY_ROWS)))
+        names, scale, offset = v1_layout(k)
         if len(names) < width:
             names = (*names, *GUIDANCE_NAMES)
             scale, offset = np.append(scale, GUIDANCE_SCALE), np.append(offset, GUIDANCE_OFFSET)
